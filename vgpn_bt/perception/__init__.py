@@ -1,0 +1,1 @@
+"""Perception: the pose network (torch) -> people with COCO-18 keypoints."""
