@@ -1,0 +1,189 @@
+"""Text -> the parser's words: one spelling per meaning, so that spaCy's trees stay few.
+
+Typed text and a speech recogniser's output ("robot please turn ninety degrees left") both end up
+as the same lower-case words ("turn 90 degree leftward"). The steps, in order: Unicode to ASCII,
+case, contractions, punctuation, numbers to digits, unit words singular, courtesy removed at
+either end, the lexicon's rewrites (left -> leftward...), multi-word object names joined.
+"""
+
+from __future__ import annotations
+
+import re
+import unicodedata
+
+from vgpn_bt.language.errors import NotUnderstood
+from vgpn_bt.language.numbers import numbers_to_digits
+from vgpn_bt.language.words import JOINER, CommandWords
+
+MAX_CHARACTERS = 300
+MAX_WORDS = 24
+
+# Typographic characters a keyboard or a transcript may carry, as their ASCII meaning.
+_TYPOGRAPHY = {
+    "\u2018": "'",
+    "\u2019": "'",
+    "\u02bc": "'",
+    "\u00b4": "'",
+    "\u201c": '"',
+    "\u201d": '"',
+    "\u00b0": " degree ",
+}
+_DECIMAL_POINT = re.compile(r"(?<=\d)\.(?=\d)")
+_NOT_WORD = re.compile(r"[^a-z0-9'\u0001]+")
+_INTENSIFIED = ("here", "there", "now")
+
+
+class Normaliser:
+    """Turns raw text into the parser's word list.
+
+    Args:
+        words: the lexicon and vocabulary in use.
+    """
+
+    def __init__(self, *, words: CommandWords) -> None:
+        self._words = words
+        lexicon = words.lexicon
+        self._unit_words = frozenset(lexicon.units) | frozenset(lexicon.unit_aliases)
+        self._rewrites = [(tuple(a.split()), tuple(b.split())) for a, b in lexicon.rewrites]
+        self._prefixes = sorted(
+            (tuple(p.split()) for p in lexicon.polite_prefixes), key=len, reverse=True
+        )
+        self._suffixes = sorted(
+            (tuple(p.split()) for p in lexicon.trailing_courtesy), key=len, reverse=True
+        )
+        self._turn_verbs = frozenset(v for v, acts in lexicon.verbs.items() if "turn" in acts)
+
+    def words(self, text: object) -> list[str]:
+        """The parser's words for one command.
+
+        Args:
+            text: the typed or transcribed command.
+
+        Returns:
+            Lower-case ASCII words, numbers as digits: ``turn 90 degree leftward``.
+
+        Raises:
+            NotUnderstood: not text, too long, letters outside English, or no command words.
+        """
+        if not isinstance(text, str):
+            raise NotUnderstood(f"expected text, got {type(text).__name__}")
+        if len(text) > MAX_CHARACTERS:
+            raise NotUnderstood(
+                f"too long for a command: {len(text)} characters (limit {MAX_CHARACTERS})"
+            )
+        ascii_text = _to_ascii(text).lower()
+        words = self._tokenise(ascii_text)
+        if not words:
+            raise NotUnderstood("no words in the command")
+        words = numbers_to_digits(words, unit_words=self._unit_words)
+        aliases = self._words.lexicon.unit_aliases
+        words = [aliases.get(word, word) for word in words]
+        words = self._strip_courtesy(words)
+        if not words:
+            raise NotUnderstood("only courtesy, no command")
+        words = self._drop_intensifier(words)
+        for pattern, replacement in self._rewrites:
+            words = _replace(words, pattern, replacement)
+        words = self._join_phrases(words)
+        if len(words) > MAX_WORDS:
+            raise NotUnderstood(f"too long for a command: {len(words)} words (limit {MAX_WORDS})")
+        return words
+
+    def _tokenise(self, text: str) -> list[str]:
+        contractions = self._words.lexicon.contractions
+        text = _DECIMAL_POINT.sub("\u0001", text)
+        text = _NOT_WORD.sub(" ", text)
+        words = []
+        for raw in text.split():
+            word = contractions.get(raw.strip("'"), raw)
+            for part in word.replace("'", " ").split():
+                words.append(part.replace("\u0001", "."))
+        return [word for word in words if word != "s"]
+
+    def _strip_courtesy(self, words: list[str]) -> list[str]:
+        changed = True
+        while changed and words:
+            changed = False
+            for prefix in self._prefixes:
+                if tuple(words[: len(prefix)]) == prefix and len(words) > len(prefix):
+                    words = words[len(prefix) :]
+                    changed = True
+                    break
+            for suffix in self._suffixes:
+                if tuple(words[-len(suffix) :]) == suffix and len(words) > len(suffix):
+                    words = words[: -len(suffix)]
+                    changed = True
+                    break
+        if len(words) == 1 and any((words[0],) == p for p in [*self._prefixes, *self._suffixes]):
+            return []
+        return words
+
+    def _drop_intensifier(self, words: list[str]) -> list[str]:
+        """ "stop right there" -> "stop there", but "turn right there" keeps its direction."""
+        out = []
+        for index, word in enumerate(words):
+            following = words[index + 1] if index + 1 < len(words) else None
+            previous = words[index - 1] if index else None
+            if word == "right" and following in _INTENSIFIED and previous not in self._turn_verbs:
+                continue
+            out.append(word)
+        return out
+
+    def _join_phrases(self, words: list[str]) -> list[str]:
+        phrases = self._words.phrases
+        if not phrases:
+            return words
+        longest = max(len(phrase) for phrase in phrases)
+        out = []
+        index = 0
+        while index < len(words):
+            for size in range(min(longest, len(words) - index), 1, -1):
+                candidate = tuple(words[index : index + size])
+                if candidate in phrases:
+                    out.append(JOINER.join(candidate))
+                    index += size
+                    break
+            else:
+                out.append(words[index])
+                index += 1
+        return out
+
+
+def _to_ascii(text: str) -> str:
+    """ASCII for the parser: accents dropped, symbols and odd spaces as spaces.
+
+    Raises:
+        NotUnderstood: a letter or digit with no ASCII form (the command is not English).
+    """
+    for character, replacement in _TYPOGRAPHY.items():
+        text = text.replace(character, replacement)
+    decomposed = unicodedata.normalize("NFKD", text)
+    out = []
+    for character in decomposed:
+        if character.isascii():
+            out.append(character if character.isprintable() else " ")
+            continue
+        category = unicodedata.category(character)
+        if category == "Mn":
+            continue
+        if category[0] in "LN":
+            raise NotUnderstood(
+                f"not English: {character!r} (U+{ord(character):04X}) is not a letter the "
+                "command language uses"
+            )
+        out.append(" ")
+    return "".join(out)
+
+
+def _replace(words: list[str], pattern: tuple[str, ...], replacement: tuple[str, ...]) -> list[str]:
+    out: list[str] = []
+    index = 0
+    size = len(pattern)
+    while index < len(words):
+        if tuple(words[index : index + size]) == pattern:
+            out.extend(replacement)
+            index += size
+        else:
+            out.append(words[index])
+            index += 1
+    return out
