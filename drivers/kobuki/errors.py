@@ -16,11 +16,14 @@ class PortNotFound(KobukiError):
     """The port path does not exist."""
 
     def __init__(self, port: str) -> None:
+        hint = (
+            f"/dev/kobuki only exists with the udev rule: {UDEV_HINT}; or pass the device itself"
+            if port == "/dev/kobuki"
+            else "check the path; the Kobuki is usually /dev/kobuki (with the udev rule) or"
+        )
         super().__init__(
-            f"no serial port at {port}: is the Kobuki plugged in (USB) and switched on? "
-            f"/dev/kobuki only exists with the udev rule: {UDEV_HINT}, or pass the device "
-            f"itself (ls /dev/serial/by-id/ shows e.g. usb-Yujin_Robot_iClebo_Kobuki_... -> "
-            f"ttyUSB0)"
+            f"no serial port at {port}: is the Kobuki plugged in (USB) and switched on? {hint} "
+            f"(ls -l /dev/serial/by-id/ lists it as usb-Yujin_Robot_iClebo_Kobuki_... -> ttyUSBn)"
         )
         self.port = port
 
