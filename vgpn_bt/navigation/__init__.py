@@ -1,0 +1,1 @@
+"""Navigation on a pre-built map: costmap, planners, controller, goal lifecycle, safety."""

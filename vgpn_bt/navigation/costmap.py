@@ -1,0 +1,232 @@
+"""The costmap: lethal cells from the occupancy map, inflated with Nav2's exponential law.
+
+Nav2's static layer and inflation layer, for a circular robot (reference §4.2):
+
+* static layer: occupancy >= ``lethal_threshold`` (100) -> LETHAL 254; unknown (-1) ->
+  NO_INFORMATION 255 when ``track_unknown_space`` (else free); everything else free
+  (``trinary_costmap``);
+* inflation layer: with d the distance (m) from a cell centre to the nearest lethal cell centre,
+  ``d == 0`` -> 254, ``d <= inscribed_radius`` -> INSCRIBED 253, otherwise
+  ``252 * exp(-cost_scaling_factor * (d - inscribed_radius))`` for ``d <= inflation_radius``;
+  a cell keeps the larger of its own cost and the inflated one; unknown cells are only
+  overwritten with costs >= INSCRIBED unless ``inflate_unknown``.
+
+A cell with cost >= INSCRIBED would put the Kobuki (radius 0.18 m) into an obstacle.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+
+import cv2
+import numpy as np
+
+from vgpn_bt.world.frames import Pose2D
+from vgpn_bt.world.occupancy import OccupancyMap
+
+FREE_SPACE = 0
+INSCRIBED = 253
+LETHAL = 254
+NO_INFORMATION = 255
+KOBUKI_RADIUS_M = 0.18
+
+
+@dataclass(frozen=True)
+class InflationConfig:
+    """Nav2 inflation-layer parameters (defaults: Nav2's, with the Kobuki's radius).
+
+    Args:
+        robot_radius: the inscribed radius of the footprint (m).
+        inflation_radius: how far costs spread from lethal cells (m).
+        cost_scaling_factor: the exponential decay rate (1/m).
+        lethal_threshold: occupancy value (0..100) from which a map cell is lethal.
+        track_unknown_space: keep unknown map cells as NO_INFORMATION (else free).
+        inflate_unknown: let inflation overwrite unknown cells with any cost.
+    """
+
+    robot_radius: float = KOBUKI_RADIUS_M
+    inflation_radius: float = 0.55
+    cost_scaling_factor: float = 10.0
+    lethal_threshold: int = 100
+    track_unknown_space: bool = True
+    inflate_unknown: bool = False
+
+
+def inflation_cost(distance_m: np.ndarray, *, config: InflationConfig) -> np.ndarray:
+    """Nav2's ``computeCost``: cost (uint8) for distances (m) to the nearest lethal cell."""
+    distance_m = np.asarray(distance_m, dtype=np.float64)
+    factor = np.exp(-config.cost_scaling_factor * (distance_m - config.robot_radius))
+    cost = np.floor((INSCRIBED - 1) * factor)
+    # A hair of slack so 11 cells * 0.05 m still counts as 0.55 m.
+    cost = np.where(distance_m <= config.robot_radius + 1e-9, INSCRIBED, cost)
+    cost = np.where(distance_m <= 0.0, LETHAL, cost)
+    cost = np.where(distance_m > config.inflation_radius + 1e-9, FREE_SPACE, cost)
+    return cost.astype(np.uint8)
+
+
+class Costmap:
+    """A 2D costmap over an occupancy map's grid (same cells, same geometry).
+
+    Args:
+        occupancy: the map it was built from (its geometry is shared).
+        costs: (height, width) uint8 costs.
+        config: the inflation parameters used.
+    """
+
+    def __init__(
+        self, *, occupancy: OccupancyMap, costs: np.ndarray, config: InflationConfig
+    ) -> None:
+        self.occupancy = occupancy
+        self.costs = costs
+        self.config = config
+        self._components: np.ndarray | None = None
+
+    @classmethod
+    def from_occupancy(
+        cls, occupancy: OccupancyMap, *, config: InflationConfig | None = None
+    ) -> Costmap:
+        """Static layer + inflation layer over an occupancy map.
+
+        Args:
+            occupancy: the loaded map.
+            config: inflation parameters (default: Nav2's with the Kobuki radius).
+
+        Returns:
+            The Costmap.
+        """
+        config = config or InflationConfig()
+        grid = occupancy.grid
+        lethal = grid >= config.lethal_threshold
+        unknown = grid < 0
+        costs = np.zeros(grid.shape, dtype=np.uint8)
+        if config.track_unknown_space:
+            costs[unknown] = NO_INFORMATION
+        costs[lethal] = LETHAL
+        if lethal.any():
+            # Distance (cells) from every cell centre to the nearest lethal cell centre.
+            distance_cells = cv2.distanceTransform(
+                np.where(lethal, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
+            )
+            inflated = inflation_cost(distance_cells * occupancy.resolution, config=config)
+            is_unknown = costs == NO_INFORMATION
+            if config.inflate_unknown:
+                overwrite_unknown = is_unknown & (inflated > FREE_SPACE)
+            else:
+                overwrite_unknown = is_unknown & (inflated >= INSCRIBED)
+            known = ~is_unknown
+            costs = np.where(known, np.maximum(costs, inflated), costs)
+            costs = np.where(overwrite_unknown, inflated, costs).astype(np.uint8)
+        return cls(occupancy=occupancy, costs=costs, config=config)
+
+    # Geometry, shared with the occupancy map.
+    @property
+    def resolution(self) -> float:
+        """Metres per cell."""
+        return self.occupancy.resolution
+
+    @property
+    def shape(self) -> tuple[int, int]:
+        """(height, width) in cells."""
+        return self.costs.shape
+
+    def world_to_cell(self, x: float, y: float) -> tuple[int, int]:
+        """(row, col) of the cell under a map point."""
+        return self.occupancy.world_to_cell(x, y)
+
+    def cell_to_world(self, row: float, col: float) -> tuple[float, float]:
+        """Map-frame centre of a cell."""
+        return self.occupancy.cell_to_world(row, col)
+
+    def in_bounds(self, row: int, col: int) -> bool:
+        """True when (row, col) is inside the grid."""
+        return self.occupancy.in_bounds(row, col)
+
+    def cost_at(self, x: float, y: float) -> int:
+        """The cost under a map point; NO_INFORMATION outside the grid."""
+        row, col = self.world_to_cell(x, y)
+        return int(self.costs[row, col]) if self.in_bounds(row, col) else NO_INFORMATION
+
+    def costs_at(self, xs: np.ndarray, ys: np.ndarray) -> np.ndarray:
+        """Vectorised ``cost_at``."""
+        rows, cols = self.occupancy.world_to_cells(np.asarray(xs), np.asarray(ys))
+        inside = (rows >= 0) & (rows < self.shape[0]) & (cols >= 0) & (cols < self.shape[1])
+        out = np.full(rows.shape, NO_INFORMATION, dtype=np.int32)
+        out[inside] = self.costs[rows[inside], cols[inside]]
+        return out
+
+    def traversable_mask(self, *, allow_unknown: bool = True) -> np.ndarray:
+        """Cells the robot's centre may occupy: cost < INSCRIBED (and unknown if allowed)."""
+        mask = self.costs < INSCRIBED
+        if allow_unknown:
+            mask |= self.costs == NO_INFORMATION
+        return mask
+
+    def is_traversable(self, x: float, y: float, *, allow_unknown: bool = False) -> bool:
+        """True when the robot may stand at (x, y)."""
+        cost = self.cost_at(x, y)
+        row, col = self.world_to_cell(x, y)
+        if not self.in_bounds(row, col):
+            return False
+        return cost < INSCRIBED or (allow_unknown and cost == NO_INFORMATION)
+
+    def components(self) -> np.ndarray:
+        """Connected regions (8-connected) of known traversable cells; 0 = not traversable."""
+        if self._components is None:
+            mask = self.traversable_mask(allow_unknown=False).astype(np.uint8)
+            _, labels = cv2.connectedComponents(mask, connectivity=8)
+            self._components = labels
+        return self._components
+
+    def component_at(self, x: float, y: float) -> int:
+        """The traversable region label under (x, y); 0 when blocked or outside."""
+        row, col = self.world_to_cell(x, y)
+        if not self.in_bounds(row, col):
+            return 0
+        return int(self.components()[row, col])
+
+    def nearest_traversable(
+        self,
+        x: float,
+        y: float,
+        *,
+        tolerance: float,
+        component: int | None = None,
+    ) -> tuple[float, float] | None:
+        """The centre of the nearest known traversable cell within ``tolerance`` of (x, y).
+
+        Args:
+            x, y: the wanted point (map m).
+            tolerance: search radius (m).
+            component: only cells of this traversable region (see ``components``).
+
+        Returns:
+            (x, y) of the cell centre, or None when there is none.
+        """
+        row, col = self.world_to_cell(x, y)
+        reach = int(math.ceil(tolerance / self.resolution)) + 1
+        r0, r1 = max(row - reach, 0), min(row + reach + 1, self.shape[0])
+        c0, c1 = max(col - reach, 0), min(col + reach + 1, self.shape[1])
+        if r0 >= r1 or c0 >= c1:
+            return None
+        rows, cols = np.mgrid[r0:r1, c0:c1]
+        centres = self.occupancy.cells_to_world(rows, cols)
+        distance = np.hypot(centres[..., 0] - x, centres[..., 1] - y)
+        window = self.components()[r0:r1, c0:c1]
+        ok = (window > 0) if component is None else (window == component)
+        ok &= distance <= tolerance
+        if not ok.any():
+            return None
+        index = np.unravel_index(np.argmin(np.where(ok, distance, np.inf)), distance.shape)
+        return float(centres[index][0]), float(centres[index][1])
+
+    def segment_blocked(
+        self, start: Pose2D | tuple, end: Pose2D | tuple, *, threshold: int = INSCRIBED
+    ) -> bool:
+        """True when any cell along the straight segment has cost >= threshold (unknown too)."""
+        sx, sy = (start.x, start.y) if isinstance(start, Pose2D) else start[:2]
+        ex, ey = (end.x, end.y) if isinstance(end, Pose2D) else end[:2]
+        steps = max(int(math.hypot(ex - sx, ey - sy) / (self.resolution / 2.0)), 1)
+        t = np.linspace(0.0, 1.0, steps + 1)
+        costs = self.costs_at(sx + t * (ex - sx), sy + t * (ey - sy))
+        return bool(np.any(costs >= threshold))
