@@ -108,7 +108,9 @@ class Costmap:
             distance_cells = cv2.distanceTransform(
                 np.where(lethal, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
             )
-            inflated = inflation_cost(distance_cells * occupancy.resolution, config=config)
+            inflated = inflation_cost(
+                distance_cells.astype(np.float64) * occupancy.resolution, config=config
+            )
             is_unknown = costs == NO_INFORMATION
             if config.inflate_unknown:
                 overwrite_unknown = is_unknown & (inflated > FREE_SPACE)
