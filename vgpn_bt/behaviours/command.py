@@ -1,0 +1,104 @@
+"""Command leaves: text to Instruction, and conditions on the Instruction."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from typing import Any
+
+import py_trees
+
+from vgpn_bt.behaviours.interaction import failure_ports, write_failure
+from vgpn_bt.behaviours.ports import InputPort, Leaf, OutputPort, Param
+from vgpn_bt.behaviours.workers import WorkerLeaf
+from vgpn_bt.language.instruction import ACTIONS
+
+Status = py_trees.common.Status
+
+
+class ParseCommand(WorkerLeaf):
+    """Dependency parse -> shape -> template -> Instruction; FAILURE ``not_understood`` if none."""
+
+    SERVICES = ("executor", "parser")
+    PORTS = (
+        InputPort("transcript", "/speech/transcript", "the command text (str)"),
+        OutputPort("instruction", "/command/instruction", "the Instruction"),
+        OutputPort("canonical", "/command/canonical", "its canonical string, e.g. goto(door)"),
+        OutputPort("parse_ms", "/command/parse_ms", "parsing time (ms)"),
+        *failure_ports(),
+    )
+
+    def __init__(self, name: str, *, executor: Any, parser: Any,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, executor=executor, remap=remap)
+        self.parser = parser
+
+    def start(self) -> Callable[[threading.Event], Any]:
+        text = self.read("transcript", "")
+        self.write("instruction", None)
+        self.write("canonical", None)
+
+        def parse(cancel: threading.Event) -> Any:
+            return self.parser.parse(text)
+
+        return parse
+
+    def finish(self, result: Any) -> py_trees.common.Status:
+        self.write("parse_ms", self.elapsed_s * 1000.0)
+        if not result.ok or result.instruction is None:
+            write_failure(self, "not_understood")
+            self.feedback_message = f"not understood: {result.error}"
+            return Status.FAILURE
+        self.write("instruction", result.instruction)
+        self.write("canonical", result.instruction.canonical)
+        self.feedback_message = result.instruction.canonical
+        return Status.SUCCESS
+
+    def failed(self, error: BaseException) -> py_trees.common.Status:
+        write_failure(self, "not_understood")
+        return super().failed(error)
+
+
+class IsAction(Leaf):
+    """Condition: SUCCESS when the instruction's action is ``action``."""
+
+    KIND = "Condition"
+    PORTS = (InputPort("instruction", "/command/instruction", "the Instruction"),)
+    PARAMS = (Param("action", str, "goto, turn, move or stop", choices=ACTIONS),)
+
+    def __init__(self, name: str, *, action: str, remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        self.action = action
+
+    def update(self) -> py_trees.common.Status:
+        instruction = self.read("instruction")
+        actual = getattr(instruction, "action", None)
+        self.feedback_message = f"action is {actual}"
+        return Status.SUCCESS if actual == self.action else Status.FAILURE
+
+
+class PointingNeeded(Leaf):
+    """Condition: SUCCESS when voice is not enough (a demonstrative and no unique object)."""
+
+    KIND = "Condition"
+    SERVICES = ("decision", "semantic_map")
+    PORTS = (
+        InputPort("instruction", "/command/instruction", "the Instruction"),
+        OutputPort("needed", "/pointing/needed", "whether pointing was needed (bool)"),
+    )
+
+    def __init__(self, name: str, *, decision: Any, semantic_map: Any,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        self.decision = decision
+        self.semantic_map = semantic_map
+
+    def update(self) -> py_trees.common.Status:
+        instruction = self.read("instruction")
+        if instruction is None:
+            self.feedback_message = "no instruction"
+            return Status.FAILURE
+        needed = bool(self.decision.pointing_needed(instruction, self.semantic_map))
+        self.write("needed", needed)
+        self.feedback_message = "pointing needed" if needed else "voice is enough"
+        return Status.SUCCESS if needed else Status.FAILURE

@@ -1,0 +1,138 @@
+"""Bookkeeping leaves of one interaction: start, end, why it failed.
+
+A leaf that fails for a reason the user should hear writes the prompt key (``cant_see_you``,
+``where_pointing``, ``not_understood``, ``no_such_object``, ``unreachable`` ...) to
+``/interaction/failure``; the tree's apology branches test it with :class:`FailureIs`.
+"""
+
+from __future__ import annotations
+
+import time
+
+import py_trees
+
+from vgpn_bt.behaviours.ports import InputPort, Leaf, OutputPort, Param, Port
+
+FAILURE_KEY = "/interaction/failure"
+FAILURE_FIELDS_KEY = "/interaction/failure_fields"
+PROMPTS_KEY = "/interaction/prompts"
+
+#: The keys an interaction produces; BeginInteraction clears them so nothing stale is reused.
+INTERACTION_KEYS = (
+    "/speech/transcript",
+    "/speech/stt_ms",
+    "/command/instruction",
+    "/command/canonical",
+    "/command/parse_ms",
+    "/perception/frame",
+    "/perception/T_map_camera",
+    "/perception/capture_ms",
+    "/perception/people",
+    "/pointing/needed",
+    "/pointing/used",
+    "/pointing/result",
+    "/pointing/floor_point",
+    "/pointing/ms",
+    "/target/target",
+    "/target/goal",
+    "/target/decide_ms",
+    "/navigation/status",
+    "/navigation/result",
+    FAILURE_KEY,
+    FAILURE_FIELDS_KEY,
+)
+
+
+def failure_ports() -> tuple[Port, Port]:
+    """The output ports every failing-with-a-reason leaf declares."""
+    return (
+        OutputPort("reason", FAILURE_KEY, "prompt key explaining a failure (str)"),
+        OutputPort("reason_fields", FAILURE_FIELDS_KEY, "the prompt's placeholders (dict)"),
+    )
+
+
+def write_failure(leaf: Leaf, reason: str, fields: dict | None = None) -> None:
+    """Record why ``leaf`` failed (a prompt key and its placeholder values)."""
+    leaf.write("reason", reason)
+    leaf.write("reason_fields", dict(fields or {}))
+
+
+def write_error(leaf: Leaf, error: BaseException, default: str) -> None:
+    """Record a service exception: its ``.prompt`` and ``.fields`` when it carries them."""
+    write_failure(leaf, getattr(error, "prompt", default), getattr(error, "fields", None))
+
+
+class BeginInteraction(Leaf):
+    """Starts an interaction: clears the previous one's results, stamps the start time."""
+
+    PORTS = (
+        InputPort("count", "/interaction/id", "interactions so far (int)"),
+        OutputPort("id", "/interaction/id", "this interaction's number, from 1 (int)"),
+        OutputPort("started", "/interaction/started", "monotonic start time (s)"),
+        OutputPort("prompts", PROMPTS_KEY, "prompts spoken in this interaction (list of str)"),
+        OutputPort("done", "/interaction/done", "the id of the last finished interaction (int)"),
+    )
+
+    def __init__(self, name: str, *, remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        for key in INTERACTION_KEYS:
+            self.board.register_key(key=key, access=py_trees.common.Access.WRITE)
+
+    def update(self) -> py_trees.common.Status:
+        for key in INTERACTION_KEYS:
+            self.board.set(key, None, overwrite=True)
+        number = int(self.read("count", 0)) + 1
+        self.write("id", number)
+        self.write("started", time.monotonic())
+        self.write("prompts", [])
+        self.feedback_message = f"interaction {number}"
+        return py_trees.common.Status.SUCCESS
+
+
+class EndInteraction(Leaf):
+    """Marks the interaction finished (``/interaction/done`` = its id)."""
+
+    PORTS = (
+        InputPort("id", "/interaction/id", "this interaction's number (int)"),
+        OutputPort("done", "/interaction/done", "the id of the last finished interaction (int)"),
+        OutputPort("ended", "/interaction/ended", "monotonic end time (s)"),
+    )
+
+    def update(self) -> py_trees.common.Status:
+        self.write("ended", time.monotonic())
+        self.write("done", self.read("id", 0))
+        return py_trees.common.Status.SUCCESS
+
+
+class FailureIs(Leaf):
+    """Condition: SUCCESS when the interaction failed for ``reason``."""
+
+    KIND = "Condition"
+    PORTS = (InputPort("failure", FAILURE_KEY, "prompt key of the failure (str)"),)
+    PARAMS = (Param("reason", str, "the prompt key to match, e.g. cant_see_you"),)
+
+    def __init__(self, name: str, *, reason: str, remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        self.reason = reason
+
+    def update(self) -> py_trees.common.Status:
+        failure = self.read("failure")
+        self.feedback_message = f"failure is {failure!r}"
+        if failure == self.reason:
+            return py_trees.common.Status.SUCCESS
+        return py_trees.common.Status.FAILURE
+
+
+class SetFailure(Leaf):
+    """Writes a failure reason (e.g. before an apology branch that tests it); SUCCESS."""
+
+    PORTS = (OutputPort("failure", FAILURE_KEY, "prompt key of the failure (str)"),)
+    PARAMS = (Param("reason", str, "the prompt key to write"),)
+
+    def __init__(self, name: str, *, reason: str, remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        self.reason = reason
+
+    def update(self) -> py_trees.common.Status:
+        self.write("failure", self.reason)
+        return py_trees.common.Status.SUCCESS

@@ -1,0 +1,189 @@
+"""Motion leaves: go to the goal, turn or move by an amount, stop.
+
+The navigation service runs its own thread and goal lifecycle (a transitions machine); these
+leaves only send, watch and cancel goals (the action-client pattern): ``initialise`` sends,
+``update`` maps the lifecycle state to a status, ``terminate(INVALID)`` cancels.
+"""
+
+from __future__ import annotations
+
+import math
+from typing import Any
+
+import py_trees
+
+from vgpn_bt.behaviours.interaction import failure_ports, write_failure
+from vgpn_bt.behaviours.ports import InputPort, Leaf, OutputPort, Param
+from vgpn_bt.behaviours.speech import trigger_mode
+
+Status = py_trees.common.Status
+
+SUCCEEDED = frozenset({"succeeded"})
+FAILED = frozenset({"aborted", "canceled", "cancelled", "failed", "rejected"})
+
+
+def goal_state(navigation: Any) -> str:
+    """The navigation goal lifecycle state as a lower-case name."""
+    status = navigation.status
+    return str(getattr(status, "name", status)).lower()
+
+
+class _GoalLeaf(Leaf):
+    """Shared send / watch / cancel logic; subclasses implement :meth:`send`."""
+
+    SERVICES = ("navigation", "mode")
+
+    def __init__(self, name: str, *, navigation: Any, mode: Any = None,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        self.navigation = navigation
+        self.mode = mode
+        self._sent = False
+
+    def send(self) -> bool:
+        raise NotImplementedError
+
+    def initialise(self) -> None:
+        self._sent = self.send()
+        if self._sent:
+            trigger_mode(self.mode, "navigate")
+
+    def update(self) -> py_trees.common.Status:
+        if not self._sent:
+            return Status.FAILURE
+        state = goal_state(self.navigation)
+        self.write("status", state)
+        if state in SUCCEEDED:
+            self.write("result", "arrived")
+            self.feedback_message = "arrived"
+            return Status.SUCCESS
+        if state in FAILED:
+            reason = getattr(self.navigation, "failure_reason", None) or "unreachable"
+            self.write("result", state)
+            write_failure(self, reason)
+            self.feedback_message = f"goal {state}: {reason}"
+            return Status.FAILURE
+        self.feedback_message = state
+        return Status.RUNNING
+
+    def terminate(self, new_status: py_trees.common.Status) -> None:
+        if new_status == Status.INVALID and self._sent and self.status == Status.RUNNING:
+            self.navigation.cancel()
+            self.feedback_message = "cancelled"
+        if self._sent:
+            trigger_mode(self.mode, "arrive")
+        self._sent = False
+
+
+_GOAL_PORTS = (
+    OutputPort("status", "/navigation/status", "goal lifecycle state (str)"),
+    OutputPort("result", "/navigation/result", "arrived, or the failed state (str)"),
+    *failure_ports(),
+)
+
+
+class Navigate(_GoalLeaf):
+    """Drives to the goal pose; FAILURE (``unreachable``) when the goal is aborted."""
+
+    PORTS = (InputPort("goal", "/target/goal", "the goal pose (Pose2D, map frame)"), *_GOAL_PORTS)
+
+    def send(self) -> bool:
+        goal = self.read("goal")
+        if goal is None:
+            write_failure(self, "unreachable")
+            self.feedback_message = "no goal"
+            return False
+        self.navigation.send_goal(goal)
+        return True
+
+
+def instruction_angle(instruction: Any, *, default_deg: float) -> float:
+    """The signed turn (rad, counter-clockwise positive) an instruction asks for."""
+    if getattr(instruction, "direction", None) == "around":
+        return math.pi
+    amount = getattr(instruction, "amount", None)
+    degrees = default_deg if amount is None else float(amount)
+    sign = -1.0 if getattr(instruction, "direction", None) == "right" else 1.0
+    return sign * math.radians(degrees)
+
+
+def instruction_distance(instruction: Any, *, default_m: float) -> float:
+    """The signed straight move (m, forward positive) an instruction asks for."""
+    amount = getattr(instruction, "amount", None)
+    metres = default_m if amount is None else float(amount)
+    sign = -1.0 if getattr(instruction, "direction", None) == "backward" else 1.0
+    return sign * metres
+
+
+class TurnBy(_GoalLeaf):
+    """Turns in place by ``angle_deg`` or, when it is absent, by what the instruction says."""
+
+    PORTS = (InputPort("instruction", "/command/instruction", "the Instruction"), *_GOAL_PORTS)
+    PARAMS = (
+        Param("angle_deg", float, "fixed turn (deg, left positive); nan: from the instruction",
+              math.nan),
+        Param("default_deg", float, "turn when the instruction gives no amount (deg)", 90.0),
+    )
+
+    def __init__(self, name: str, *, navigation: Any, mode: Any = None,
+                 angle_deg: float = math.nan, default_deg: float = 90.0,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, navigation=navigation, mode=mode, remap=remap)
+        self.angle_deg = angle_deg
+        self.default_deg = default_deg
+
+    def send(self) -> bool:
+        if math.isnan(self.angle_deg):
+            angle = instruction_angle(self.read("instruction"), default_deg=self.default_deg)
+        else:
+            angle = math.radians(self.angle_deg)
+        self.navigation.turn_by(angle)
+        return True
+
+
+class MoveBy(_GoalLeaf):
+    """Drives straight by ``distance`` or, when it is absent, by what the instruction says."""
+
+    PORTS = (InputPort("instruction", "/command/instruction", "the Instruction"), *_GOAL_PORTS)
+    PARAMS = (
+        Param("distance", float, "fixed move (m, forward positive); nan: from the instruction",
+              math.nan),
+        Param("default_distance", float, "move when the instruction gives no amount (m)", 1.0),
+    )
+
+    def __init__(self, name: str, *, navigation: Any, mode: Any = None,
+                 distance: float = math.nan, default_distance: float = 1.0,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, navigation=navigation, mode=mode, remap=remap)
+        self.distance = distance
+        self.default_distance = default_distance
+
+    def send(self) -> bool:
+        if math.isnan(self.distance):
+            distance = instruction_distance(
+                self.read("instruction"), default_m=self.default_distance
+            )
+        else:
+            distance = self.distance
+        self.navigation.move_by(distance)
+        return True
+
+
+class Stop(Leaf):
+    """Cancels any goal and commands zero velocity; SUCCESS."""
+
+    SERVICES = ("navigation", "base")
+
+    def __init__(self, name: str, *, navigation: Any, base: Any,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        self.navigation = navigation
+        self.base = base
+
+    def update(self) -> py_trees.common.Status:
+        if self.navigation is not None:
+            self.navigation.cancel()
+        if self.base is not None:
+            self.base.set_velocity(0.0, 0.0)
+        self.feedback_message = "stopped"
+        return Status.SUCCESS

@@ -1,0 +1,76 @@
+"""The services a tree's leaves talk to, gathered for injection by the node registry.
+
+Each leaf class lists the fields it needs in ``SERVICES``; :func:`vgpn_bt.behaviours.nodes.
+build_registry` passes exactly those to its constructor. A tree can be built with an empty
+:class:`Services` (for ``vgpn tree check`` / ``render``): leaves touch their services only when
+ticked.
+
+Service shapes (agreed interfaces, /tmp/vgpn-interfaces.md):
+
+* ``speech``: a :class:`SpeechInput` - ``wait_for_wake(cancel) -> bool`` and
+  ``listen(cancel) -> Transcript`` (``text``, ``ok``, ``error``, ``stt_ms``); both block until the
+  world answers or ``cancel`` is set.
+* ``parser``: ``vgpn_bt.language.parser.CommandParser`` (``parse(text) -> ParseResult``).
+* ``speaker``: ``say(text)`` (``vgpn_bt.speech.tts.Speaker``); ``prompts``: ``text(key, **fields)``.
+* ``camera``: ``grab(timeout_s) -> RgbdFrame``; ``estimator``: ``estimate(rgb) -> list[Person]``;
+  ``pointing``: ``estimate_pointing(people, frame, T_map_camera) -> PointingResult``.
+* ``decision``: a namespace with ``pointing_needed`` and ``decide_target`` (``vgpn_bt.decision``);
+  ``semantic_map``, ``costmap``.
+* ``navigation``: ``send_goal(pose)``, ``turn_by(angle)``, ``move_by(distance)``, ``cancel()``,
+  ``status``; ``base``: ``set_velocity``, ``odometry()``, ``snapshot()``, ``add_listener``.
+* ``localization``: ``pose() -> Pose2D`` and ``T_map_base() -> 4x4``, the robot in the map
+  (:class:`vgpn_bt.runtime.localization.OdometryLocalization`).
+* ``mode``: the robot-mode machine (:class:`vgpn_bt.runtime.mode.RobotMode`).
+* ``health``: device name -> zero-argument callable returning True when the device is usable.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass, field, fields
+from typing import Any, Protocol
+
+import numpy as np
+
+
+@dataclass(frozen=True)
+class Transcript:
+    """What the speech input heard (mirrors ``vgpn_bt.speech.recognizer.Transcript``)."""
+
+    text: str
+    ok: bool
+    error: str | None = None
+    stt_ms: float = 0.0
+
+
+class SpeechInput(Protocol):
+    def wait_for_wake(self, cancel: Any) -> bool: ...
+
+    def listen(self, cancel: Any) -> Any: ...
+
+
+@dataclass
+class Services:
+    """Everything a leaf may be given. Unset services are ``None``."""
+
+    executor: Any = None
+    speech: Any = None
+    parser: Any = None
+    speaker: Any = None
+    prompts: Any = None
+    camera: Any = None
+    estimator: Any = None
+    pointing: Callable[..., Any] | None = None
+    T_base_camera: np.ndarray | None = None
+    decision: Any = None
+    semantic_map: Any = None
+    costmap: Any = None
+    navigation: Any = None
+    base: Any = None
+    localization: Any = None
+    mode: Any = None
+    health: dict[str, Callable[[], bool]] = field(default_factory=dict)
+
+    @classmethod
+    def names(cls) -> tuple[str, ...]:
+        return tuple(f.name for f in fields(cls))

@@ -1,0 +1,155 @@
+"""Speech leaves: wait for the wake word, listen for a command, speak a prompt."""
+
+from __future__ import annotations
+
+import threading
+from collections.abc import Callable
+from typing import Any
+
+import py_trees
+
+from vgpn_bt.behaviours.interaction import (
+    FAILURE_FIELDS_KEY,
+    FAILURE_KEY,
+    PROMPTS_KEY,
+    failure_ports,
+    write_failure,
+)
+from vgpn_bt.behaviours.ports import InputPort, OutputPort, Param
+from vgpn_bt.behaviours.workers import WorkerLeaf
+
+Status = py_trees.common.Status
+
+#: Spoken when a failure reason has no catalogue entry, so the robot never fails silently.
+FALLBACK_PROMPT = "Sorry, something went wrong."
+
+
+def trigger_mode(mode: Any, trigger: str) -> None:
+    """Fire a robot-mode trigger when the machine allows it (the tree reports, never forces)."""
+    if mode is not None and getattr(mode, f"may_{trigger}")():
+        getattr(mode, trigger)()
+
+
+class WaitForWakeWord(WorkerLeaf):
+    """RUNNING until the wake phrase is heard; then SUCCESS and the robot mode is interacting."""
+
+    SERVICES = ("executor", "speech", "mode")
+    PORTS = (OutputPort("woke", "/speech/woke", "True once the wake phrase was heard (bool)"),)
+
+    def __init__(self, name: str, *, executor: Any, speech: Any, mode: Any = None,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, executor=executor, remap=remap)
+        self.speech = speech
+        self.mode = mode
+
+    def start(self) -> Callable[[threading.Event], Any]:
+        trigger_mode(self.mode, "idle")
+        self.write("woke", False)
+        return self.speech.wait_for_wake
+
+    def finish(self, result: Any) -> py_trees.common.Status:
+        if not result:
+            self.feedback_message = "listener stopped"
+            return Status.FAILURE
+        self.write("woke", True)
+        trigger_mode(self.mode, "interact")
+        self.feedback_message = "woke"
+        return Status.SUCCESS
+
+
+class ListenForCommand(WorkerLeaf):
+    """Speech to text for one command; FAILURE (reason ``not_understood``) when nothing usable."""
+
+    SERVICES = ("executor", "speech")
+    PORTS = (
+        OutputPort("transcript", "/speech/transcript", "the recognised text (str)"),
+        OutputPort("stt_ms", "/speech/stt_ms", "speech-to-text time (ms)"),
+        *failure_ports(),
+    )
+
+    def __init__(self, name: str, *, executor: Any, speech: Any,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, executor=executor, remap=remap)
+        self.speech = speech
+
+    def start(self) -> Callable[[threading.Event], Any]:
+        return self.speech.listen
+
+    def finish(self, result: Any) -> py_trees.common.Status:
+        self.write("transcript", result.text)
+        self.write("stt_ms", float(result.stt_ms))
+        if not result.ok or not result.text.strip():
+            write_failure(self, "not_understood")
+            self.feedback_message = f"not heard: {result.error}"
+            return Status.FAILURE
+        self.feedback_message = repr(result.text)
+        return Status.SUCCESS
+
+    def failed(self, error: BaseException) -> py_trees.common.Status:
+        write_failure(self, "not_understood")
+        return super().failed(error)
+
+
+class Say(WorkerLeaf):
+    """Speaks a prompt from the catalogue (``{object}`` filled from the instruction)."""
+
+    SERVICES = ("executor", "speaker", "prompts")
+    PORTS = (
+        InputPort("instruction", "/command/instruction", "the parsed Instruction (fills {object})"),
+        InputPort("fields", FAILURE_FIELDS_KEY, "placeholder values from the failure (dict)"),
+        OutputPort("prompts", PROMPTS_KEY, "prompts spoken in this interaction (list of str)"),
+    )
+    PARAMS = (Param("prompt", str, "prompt catalogue key, e.g. cant_see_you"),)
+
+    def __init__(self, name: str, *, executor: Any, speaker: Any, prompts: Any, prompt: str,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, executor=executor, remap=remap)
+        self.speaker = speaker
+        self.prompts = prompts
+        self.prompt = prompt
+
+    def prompt_key(self) -> str:
+        return self.prompt
+
+    def start(self) -> Callable[[threading.Event], Any]:
+        text = self._text(self.prompt_key())
+        spoken = list(self.read("prompts", []))
+        self.write("prompts", [*spoken, text])
+        self.feedback_message = repr(text)
+
+        def speak(cancel: threading.Event) -> str:
+            self.speaker.say(text)
+            return text
+
+        return speak
+
+    def _text(self, key: str) -> str:
+        instruction = self.read("instruction")
+        fields = {"object": getattr(instruction, "object", None) or "object"}
+        fields.update(self.read("fields", {}))
+        try:
+            return self.prompts.text(key, **fields)
+        except KeyError:
+            self.logger.warning(f"no prompt {key!r} in the catalogue")
+            return FALLBACK_PROMPT
+
+    def finish(self, result: Any) -> py_trees.common.Status:
+        return Status.SUCCESS
+
+
+class SayFailure(Say):
+    """Speaks the prompt named by ``/interaction/failure`` (any reason without its own branch)."""
+
+    PORTS = (
+        *Say.PORTS,
+        InputPort("failure", FAILURE_KEY, "prompt key of the failure (str)"),
+    )
+    PARAMS = ()
+
+    def __init__(self, name: str, *, executor: Any, speaker: Any, prompts: Any,
+                 remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, executor=executor, speaker=speaker, prompts=prompts,
+                         prompt="", remap=remap)
+
+    def prompt_key(self) -> str:
+        return self.read("failure") or "not_understood"

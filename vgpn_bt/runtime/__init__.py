@@ -1,0 +1,1 @@
+"""The runtime: builds a robot (real devices or the simulator) and ticks its tree."""
