@@ -89,3 +89,25 @@ class RgbdFrame:
         """All valid depth pixels as camera-optical points in metres, shape (N, 3)."""
         v, u = np.nonzero(self.depth_mm)
         return self.intrinsics.deproject(u, v, self.depth_mm[v, u] / 1000.0)
+
+    def colored_point_cloud(self) -> tuple[np.ndarray, np.ndarray]:
+        """Valid depth pixels as points (N, 3) in metres and their colours (N, 3) uint8."""
+        v, u = np.nonzero(self.depth_mm)
+        return self.intrinsics.deproject(u, v, self.depth_mm[v, u] / 1000.0), self.rgb[v, u]
+
+    def deproject_pixel(self, u: float, v: float) -> np.ndarray | None:
+        """The camera-optical point (3,) in metres seen at pixel (u, v), or None without depth.
+
+        The depth is read at the nearest pixel; (u, v) may be sub-pixel (keypoints are).
+
+        Raises:
+            ValueError: (u, v) outside the image.
+        """
+        col, row = int(round(u)), int(round(v))
+        width, height = self.intrinsics.width, self.intrinsics.height
+        if not (0 <= col < width and 0 <= row < height):
+            raise ValueError(f"pixel ({u}, {v}) outside the {width}x{height} image")
+        depth = int(self.depth_mm[row, col])
+        if depth == 0:
+            return None
+        return self.intrinsics.deproject(u, v, depth / 1000.0)
