@@ -1,0 +1,83 @@
+"""`vgpn pose` and `vgpn models fetch` through the real command line."""
+
+from __future__ import annotations
+
+import json
+import os
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+from PIL import Image
+from skimage import data
+
+
+def run_vgpn(*args: str, models_dir=None) -> subprocess.CompletedProcess:
+    env = dict(os.environ)
+    if models_dir is not None:
+        env["VGPN_MODELS"] = str(models_dir)
+    return subprocess.run(
+        [sys.executable, "-m", "vgpn_bt", *args], capture_output=True, text=True, timeout=90,
+        env=env,
+    )  # fmt: skip
+
+
+@pytest.mark.timeout(120)
+def test_pose_prints_people_and_draws_them(pose_model, tmp_path):
+    photo = tmp_path / "astronaut.png"
+    Image.fromarray(data.astronaut()).save(photo)
+    out = tmp_path / "drawn.png"
+    result = run_vgpn("pose", str(photo), "--out", str(out), "--json",
+                      models_dir=pose_model.path.parent)  # fmt: skip
+    assert result.returncode == 0, result.stderr
+    payload = json.loads(result.stdout)
+    assert payload["model"] == "openpose-mobilenet-thin"
+    assert payload["ms"] > 0
+    (person,) = payload["people"]
+    assert set(person) == {"score", "keypoints"}
+    assert len(person["keypoints"]) == 18
+    u, v, confidence = person["keypoints"]["right_eye"]
+    assert abs(u - 201) < 6 and abs(v - 101) < 6 and 0 < confidence <= 1
+    assert person["keypoints"]["left_ankle"] is None
+    drawn = np.asarray(Image.open(out).convert("RGB"))
+    assert drawn.shape == (512, 512, 3)
+    assert (drawn != data.astronaut()).any(axis=2).sum() > 500  # skeleton lines were drawn
+
+
+def test_pose_refuses_unreadable_images(tmp_path):
+    bogus = tmp_path / "photo.png"
+    bogus.write_bytes(b"\x89PNG but not really")
+    result = run_vgpn("pose", str(bogus), "--json")
+    assert result.returncode == 2
+    assert "photo.png" in json.loads(result.stdout)["error"]
+    missing = run_vgpn("pose", str(tmp_path / "nothing.jpg"))
+    assert missing.returncode == 2 and "nothing.jpg: no such file" in missing.stderr
+
+
+def test_pose_without_the_model_says_how_to_fetch_it(tmp_path):
+    photo = tmp_path / "grey.png"
+    Image.new("RGB", (64, 48), (128, 128, 128)).save(photo)
+    result = run_vgpn("pose", str(photo), "--json", models_dir=tmp_path / "empty")
+    assert result.returncode == 1
+    assert "vgpn models fetch" in json.loads(result.stdout)["error"]
+
+
+def test_models_fetch_reports_the_cached_model(pose_model):
+    result = run_vgpn("models", "fetch", "--json", models_dir=pose_model.path.parent)
+    assert result.returncode == 0, result.stderr
+    assert json.loads(result.stdout) == {
+        "model": "openpose-mobilenet-thin",
+        "path": str(pose_model.path),
+        "sha256": pose_model.sha256,
+    }
+    assert "present" in result.stderr
+
+
+def test_models_fetch_refuses_a_wrong_hash_file(tmp_path):
+    fake = tmp_path / "graph_opt.pb"
+    fake.write_bytes(b"\x0a\x03abc")
+    result = run_vgpn("models", "fetch", "--from", str(fake), "--json", models_dir=tmp_path / "m")
+    assert result.returncode == 2
+    assert "sha256" in json.loads(result.stdout)["error"]
+    assert not (tmp_path / "m").exists()
