@@ -176,6 +176,8 @@ def _to_ascii(text: str) -> str:
 
 
 def _replace(words: list[str], pattern: tuple[str, ...], replacement: tuple[str, ...]) -> list[str]:
+    if pattern[0] not in words:
+        return words
     out: list[str] = []
     index = 0
     size = len(pattern)

@@ -8,7 +8,8 @@ template table small:
 * a word of the command language is keyed by its class rather than its part of speech (``V``
   for every command verb, ``det`` for this/that/the/a, ``obj`` for any object the world knows,
   ``to`` for "to"...), because the tagger's POS for these words varies ("navigate" is tagged
-  ADJ, "halt" NOUN); an unknown word is keyed by its POS, or ``_`` when it is a leaf;
+  ADJ, "halt" NOUN); an unknown word is keyed by its Penn tag (``NN``), or ``_`` when it is a
+  leaf;
 * a run of identical neighbouring siblings is written once, so "the big black chair" and "the
   black chair" share a shape and any number of attributes needs no extra row.
 """
@@ -28,7 +29,7 @@ def token_key(token: Any, key_of: KeyFunction) -> str:
     key = key_of(token.text)
     if key is not None:
         return key
-    return token.pos_ if token.n_lefts + token.n_rights else LEAF
+    return (token.tag_ or "X") if token.n_lefts + token.n_rights else LEAF
 
 
 def token_shape(token: Any, key_of: KeyFunction) -> str:
