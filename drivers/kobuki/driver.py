@@ -330,6 +330,9 @@ class KobukiDriver:
         with self._lock:
             self._serial = port
             self._finder = PacketFinder()
+            # Identify again: the base behind the port may have been re-flashed or swapped.
+            for slot in ("hardware_version", "firmware_version", "udid", "controller_info"):
+                self._records.pop(slot, None)
             self._opened_at = time.monotonic()
             self._bytes_since_open = 0
             self._frames_since_open = 0

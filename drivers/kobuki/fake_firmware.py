@@ -383,31 +383,54 @@ class FakeKobuki:
             self.sounds.append(command.sequence)
 
     def _step(self, dt: float) -> None:
-        """Advance the true pose by ``dt`` seconds of the commanded arc."""
+        """Advance the true pose by ``dt`` seconds of the commanded arc.
+
+        If the collision callback reports a bump for the end pose, the base moves only up to the
+        contact (found by bisection, to ~0.1 mm) and the bumper stays pressed while it keeps
+        pushing: reversing away releases it.
+        """
         self._timestamp_ms = (self._timestamp_ms + round(dt * 1000.0)) & 0xFFFF
         linear, angular = arc_to_velocity(self._speed, self._radius)
         if self._wheel_drop:
             linear = angular = 0.0  # a dropped wheel has no traction
-        theta = self._theta
-        if abs(angular) < 1e-9:
-            x = self._x + linear * dt * math.cos(theta)
-            y = self._y + linear * dt * math.sin(theta)
-        else:
-            radius = linear / angular
-            x = self._x + radius * (math.sin(theta + angular * dt) - math.sin(theta))
-            y = self._y - radius * (math.cos(theta + angular * dt) - math.cos(theta))
-        new_theta = theta + angular * dt
-        bumped = self.collision(x, y, wrap_angle(new_theta)) if self.collision else 0
-        self._bumper = (bumped & 0x07) | self._forced_bumper
+        moved, bumped = dt, 0
+        if self.collision is not None and (linear or angular):
+            bumped = self.collision(*self._arc(linear, angular, dt)) & 0x07
+            if bumped:
+                free, blocked = 0.0, dt
+                for _ in range(8):
+                    middle = (free + blocked) / 2.0
+                    if self.collision(*self._arc(linear, angular, middle)):
+                        blocked = middle
+                    else:
+                        free = middle
+                moved = free
+        self._bumper = bumped | self._forced_bumper
+        x, y, theta = self._arc(linear, angular, moved)
+        self._x, self._y = x, y
+        self._theta += angular * moved
+        self._heading_travelled += angular * moved
         if bumped:
             linear = angular = 0.0
-        else:
-            self._x, self._y, self._theta = x, y, new_theta
-            self._heading_travelled += angular * dt
         self._linear, self._angular = linear, angular
-        left, right = wheel_speeds(linear, angular)
-        self._left_ticks += left * dt * M_TO_TICK
-        self._right_ticks += right * dt * M_TO_TICK
+        left, right = wheel_speeds(*arc_to_velocity(self._speed, self._radius))
+        if self._wheel_drop:
+            left = right = 0.0
+        self._left_ticks += left * moved * M_TO_TICK
+        self._right_ticks += right * moved * M_TO_TICK
+
+    def _arc(self, linear: float, angular: float, t: float) -> tuple[float, float, float]:
+        """The pose after ``t`` seconds on the arc (linear, angular) from the current pose."""
+        theta = self._theta
+        if abs(angular) < 1e-9:
+            return (self._x + linear * t * math.cos(theta), self._y + linear * t * math.sin(theta),
+                    wrap_angle(theta))  # fmt: skip
+        radius = linear / angular
+        return (
+            self._x + radius * (math.sin(theta + angular * t) - math.sin(theta)),
+            self._y - radius * (math.cos(theta + angular * t) - math.cos(theta)),
+            wrap_angle(theta + angular * t),
+        )
 
     def _records(self) -> list:
         linear, angular = self._linear, self._angular

@@ -116,11 +116,13 @@ def sim_command(args: argparse.Namespace) -> CommandResult:
     return None
 
 
-def _start_driver(port: str):
+def _start_driver(port: str, *, listener=None):
     from drivers.kobuki.driver import KobukiDriver
     from drivers.kobuki.errors import KobukiError, PortNotFound, PortPermissionDenied
 
     driver = KobukiDriver(port)
+    if listener is not None:
+        driver.add_listener(listener)
     try:
         driver.start()
     except (PortNotFound, PortPermissionDenied) as error:
@@ -140,16 +142,23 @@ def monitor_command(args: argparse.Namespace) -> CommandResult:
     from drivers.kobuki.errors import KobukiError
 
     _quiet_transitions()
-    driver = _start_driver(args.port)
+    # Events are held back until the port is open, so that a failed open prints only the error.
+    held: list | None = []
 
     def show(event) -> None:
+        if held is not None:
+            held.append(event)
+            return
         if args.json:
             print(json.dumps(_event_json(event)), flush=True)
         else:
             fields = ", ".join(f"{k}={v}" for k, v in _event_json(event).items() if k != "event")
             print(f"{type(event).__name__}: {fields}", flush=True)
 
-    driver.add_listener(show)
+    driver = _start_driver(args.port, listener=show)
+    pending, held = held, None
+    for event in pending:
+        show(event)
     end = None if args.duration is None else time.monotonic() + args.duration
     try:
         while end is None or time.monotonic() < end:
