@@ -49,6 +49,7 @@ from drivers.xtion.pairing import FramePairer, StreamFrame
 logger = logging.getLogger(__name__)
 
 PLAYBACK_MANUAL = -1.0  # a frame per read
+DEVICE_MODE = "device"  # as a mode: keep whatever mode the device is in
 _POLL_S = 0.05  # the longest single wait, so close() and deadlines are honoured promptly
 _MIRRORING_PROPERTY = 7  # ONI_STREAM_PROPERTY_MIRRORING
 
@@ -153,7 +154,8 @@ class OpenNI2Camera:
         uri: None for the first device, a device URI ("Dummy", "1d27/0601@1/5"), or the path of
             an .oni recording.
         depth_mode, color_mode: the modes to configure; None means 640×480@30 (DEPTH_1_MM, RGB888)
-            on a device and the recorded modes on a recording.
+            on a device and the recorded modes on a recording; :data:`DEVICE_MODE` keeps the
+            device's current mode.
         registration: switch depth-to-colour registration on when the device supports it.
         sync: switch depth/colour frame sync on when the device supports it (live devices only).
         pair_tolerance_s: largest depth/colour timestamp gap of a pair; default half a frame.
@@ -168,8 +170,8 @@ class OpenNI2Camera:
         self,
         uri: str | Path | None = None,
         *,
-        depth_mode: VideoMode | None = None,
-        color_mode: VideoMode | None = None,
+        depth_mode: VideoMode | str | None = None,
+        color_mode: VideoMode | str | None = None,
         registration: bool = True,
         sync: bool = True,
         pair_tolerance_s: float | None = None,
@@ -248,11 +250,11 @@ class OpenNI2Camera:
         try:
             self._connect()
         except (OniFormatError, UnsupportedMode) as error:
-            self.connection.fail(reason=str(error))
+            self.connection.fire("fail", reason=str(error))
             self._closed = True
             raise
         except CameraError as error:
-            self.connection.lost(reason=str(error))
+            self.connection.fire("lost", reason=str(error))
             self._closed = True
             raise
         return self
@@ -263,7 +265,7 @@ class OpenNI2Camera:
         self.stop_streaming()
         with self._io_lock:
             self._release()
-        self.connection.shutdown(reason="closed")
+        self.connection.fire("shutdown", reason="closed")
 
     def __enter__(self) -> OpenNI2Camera:
         return self.open()
@@ -301,9 +303,9 @@ class OpenNI2Camera:
         if self.streaming:
             return self._next_streamed(deadline)
         with self._io_lock:
-            if self._session is None:
-                if self._closed:
-                    raise CameraError("camera not opened")
+            if self._closed:
+                raise CameraError("camera not opened")
+            if self._session is None or self.connection.state == "disconnected":
                 self._reconnect()
             return self._read_pair(deadline, fresh=True)
 
@@ -338,12 +340,12 @@ class OpenNI2Camera:
     # ----------------------------------------------------------------- opening
 
     def _connect(self) -> None:
-        self.connection.connect(reason=self.uri or "first device")
+        self.connection.fire("connect", reason=self.uri or "first device")
         openni2 = load_openni2()
         if self.is_recording:
             self.recording = inspect_oni(self.uri)
         device = self._open_device(openni2)
-        self.connection.opened(reason=self._decode(device.get_device_info().uri))
+        self.connection.fire("opened", reason=self._decode(device.get_device_info().uri))
         try:
             session = self._configure(openni2, device)
         except BaseException:
@@ -353,7 +355,7 @@ class OpenNI2Camera:
         self._pairer = FramePairer(tolerance_us=self._tolerance_us(session.depth_mode))
         if not session.is_file:
             session.listener = self._make_listener(openni2)
-        self.connection.configured(reason=str(self._info.depth_mode if self._info else ""))
+        self.connection.fire("configured", reason=str(self._info.depth_mode if self._info else ""))
 
     def _open_device(self, openni2: Any) -> Any:
         try:
@@ -462,13 +464,17 @@ class OpenNI2Camera:
         self,
         openni2: Any,
         stream: Any,
-        requested: VideoMode | None,
+        requested: VideoMode | str | None,
         default: VideoMode,
         supported: list[VideoMode],
         is_file: bool,
     ) -> VideoMode:
         name = "depth" if default is XTION_DEPTH_MODE else "colour"
         current = self._current_mode(stream)
+        if requested == DEVICE_MODE:
+            return current
+        if not isinstance(requested, VideoMode | None):
+            raise ValueError(f"{name} mode must be a VideoMode, None or {DEVICE_MODE!r}")
         if requested is None:
             if is_file:
                 return current
@@ -504,7 +510,7 @@ class OpenNI2Camera:
         class _Listener(openni2.DeviceListener):
             def on_disconnected(self, devinfo: Any) -> None:
                 if camera._info is not None and camera._decode(devinfo.uri) == camera._info.uri:
-                    camera.connection.lost(reason="device unplugged")
+                    camera.connection.fire("lost", reason="device unplugged")
 
         try:
             return _Listener()
@@ -518,10 +524,7 @@ class OpenNI2Camera:
         session = self._session
         if session is None:
             raise CameraDisconnected(f"{self.uri or 'camera'} is disconnected")
-        if self.connection.state == "disconnected":
-            self._release()
-            raise CameraDisconnected(f"{self.uri or 'camera'}: {self.connection.reason}")
-        from openni import openni2
+        openni2 = load_openni2()
 
         streams = [session.depth, session.color]
         assert self._pairer is not None
@@ -529,6 +532,9 @@ class OpenNI2Camera:
             self._pairer.clear()
             self._drain(openni2, streams)
         while True:
+            if self.connection.state == "disconnected":
+                self._release()
+                raise CameraDisconnected(f"{self.uri or 'camera'}: {self.connection.reason}")
             remaining = deadline - time.monotonic()
             if self._exhausted(session):
                 raise EndOfRecording(f"{self.uri}: recording played to its end")
@@ -537,17 +543,10 @@ class OpenNI2Camera:
             try:
                 ready = openni2.wait_for_any_stream(streams, timeout=min(remaining, _POLL_S))
                 if ready is None:
-                    if self.connection.state == "disconnected":
-                        raise CameraDisconnected(
-                            f"{self.uri or 'camera'}: {self.connection.reason}"
-                        )
                     continue
                 pair = self._take(ready, session)
-            except CameraDisconnected:
-                self._release()
-                raise
             except Exception as error:  # OpenNIError while waiting/reading: the device is gone
-                self.connection.lost(reason=f"read failed: {error}")
+                self.connection.fire("lost", reason=f"read failed: {error}")
                 self._release()
                 raise CameraDisconnected(f"{self.uri or 'camera'}: read failed: {error}") from error
             if pair is not None:
@@ -625,14 +624,14 @@ class OpenNI2Camera:
         while not self._stop.is_set():
             try:
                 with self._io_lock:
-                    if self._session is None:
+                    if self._session is None or self.connection.state == "disconnected":
                         self._reconnect()
                     frame = self._read_pair(time.monotonic() + self._stale_after_s, fresh=False)
             except GrabTimeout:
-                self.connection.stalled(reason=f"no pair for {self._stale_after_s} s")
+                self.connection.fire("stalled", reason=f"no pair for {self._stale_after_s} s")
                 continue
             except EndOfRecording as error:
-                self.connection.ended(reason=str(error))
+                self.connection.fire("ended", reason=str(error))
                 self._publish(None, error)
                 return
             except (CameraDisconnected, CameraNotFound) as error:
@@ -640,11 +639,11 @@ class OpenNI2Camera:
                 self._stop.wait(self._reconnect_interval_s)
                 continue
             except CameraError as error:
-                self.connection.fail(reason=str(error))
+                self.connection.fire("fail", reason=str(error))
                 self._publish(None, error)
                 return
             if self.connection.state == "stale":
-                self.connection.resumed(reason="frames again")
+                self.connection.fire("resumed", reason="frames again")
             self._publish(frame, None)
 
     def _publish(self, frame: RgbdFrame | None, error: CameraError | None) -> None:
@@ -672,15 +671,15 @@ class OpenNI2Camera:
 
     def _reconnect(self) -> None:
         """Reopen a lost device (same URI, same modes)."""
-        self.connection.lost(reason="reconnecting")
+        self.connection.fire("lost", reason="reconnecting")
         self._release()
         try:
             self._connect()
         except (OniFormatError, UnsupportedMode) as error:
-            self.connection.fail(reason=str(error))
+            self.connection.fire("fail", reason=str(error))
             raise CameraError(str(error)) from error
         except CameraError as error:
-            self.connection.lost(reason=str(error))
+            self.connection.fire("lost", reason=str(error))
             raise CameraDisconnected(str(error)) from error
 
     # ----------------------------------------------------------------- teardown
@@ -691,15 +690,21 @@ class OpenNI2Camera:
             return
         if session.listener is not None:
             session.listener.unregister()
+        # Drivers deliver frames from their own threads and race stream destruction: the
+        # DummyDevice's frame thread and the file player's thread both segfaulted here when a
+        # stream was destroyed right after stop(). Park the player (manual speed: it waits for
+        # a read that never comes), stop, then give the thread a frame period to finish.
+        if session.is_file:
+            try:
+                session.device.playback.speed = PLAYBACK_MANUAL
+            except Exception as error:
+                logger.debug("playback speed: %s", error)
         for stream in (session.depth, session.color):
             try:
                 stream.stop()
             except Exception as error:  # a vanished device may refuse
                 logger.debug("stream stop: %s", error)
-        if not session.is_file:
-            # The DummyDevice driver's frame thread races stream destruction right after stop
-            # (a segfault seen here); one frame period lets it finish.
-            time.sleep(max(2.0 / session.depth_mode.fps, 0.1))
+        time.sleep(max(2.0 / session.depth_mode.fps, 0.1))
         for handle in (session.depth, session.color, session.device):
             try:
                 handle.close()

@@ -120,6 +120,7 @@ class _Inspector:
         self.size = size
         self.check_payloads = check_payloads
         self.streams: dict[int, OniStreamInfo] = {}
+        self.seek_tables: dict[int, tuple[int, int]] = {}  # node -> (NODE_ADDED offset, table)
 
     def fail(self, offset: int, problem: str) -> OniFormatError:
         return OniFormatError(f"{self.path}: byte {offset}: {problem}")
@@ -212,8 +213,7 @@ class _Inspector:
             )
             info = OniStreamInfo(node_id, name, node_type, codec.decode("latin-1"), frames)
             self.streams[node_id] = info
-            if seek_pos:
-                info.has_seek_table = self.check_seek_table(offset, seek_pos, info)
+            self.seek_tables[node_id] = (offset, seek_pos)
         elif record_type in (fmt.NODE_ADDED_1_0_0_4, fmt.NODE_ADDED_1_0_0_5):
             raise self.fail(offset, "legacy NODE_ADDED records are not supported here")
         elif record_type in (
@@ -294,7 +294,9 @@ class _Inspector:
     def check_seek_table(self, offset: int, seek_pos: int, info: OniStreamInfo) -> bool:
         if seek_pos + fmt.RECORD_HEADER.size > self.size:
             raise self.fail(
-                offset, f"{info.name} seek table offset {seek_pos} is past the end of the file"
+                offset,
+                f"file truncated: the {info.name} seek table at byte {seek_pos} lies past the "
+                f"end of the file (byte {self.size})",
             )
         raw = self.read_at(seek_pos, fmt.RECORD_HEADER.size, "the seek table header")
         magic, record_type, node_id, _fields, payload_size, _undo = fmt.RECORD_HEADER.unpack(raw)
@@ -335,6 +337,9 @@ class _Inspector:
         if not self.streams:
             raise self.fail(fmt.FILE_HEADER.size, "no stream (NODE_ADDED) in the file")
         for stream in self.streams.values():
+            node_added, seek_pos = self.seek_tables[stream.node_id]
+            if seek_pos:
+                stream.has_seek_table = self.check_seek_table(node_added, seek_pos, stream)
             if stream.node_type not in fmt.NODE_NAMES:
                 continue
             missing = [name for name in fmt.REQUIRED_PROPERTIES if name not in stream.properties]

@@ -372,5 +372,5 @@ def encode_jpeg(rgb: np.ndarray, *, quality: int) -> bytes:
     from PIL import Image
 
     buffer = io.BytesIO()
-    Image.fromarray(rgb, mode="RGB").save(buffer, format="JPEG", quality=quality, subsampling=0)
+    Image.fromarray(rgb).save(buffer, format="JPEG", quality=quality, subsampling=0)
     return buffer.getvalue()
