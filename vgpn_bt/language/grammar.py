@@ -17,7 +17,7 @@ from vgpn_bt.language.slots import Frame
 from vgpn_bt.language.words import CommandWords, spoken
 
 GRAMMAR = r"""
-start: goto_object | goto_place | move | turn | stop
+start: goto_object | goto_place | move | turn | undirected | stop
 
 goto_object: VERB TO noun_phrase place?
 goto_place: VERB place
@@ -29,6 +29,7 @@ head: OBJ | WORD
 move: VERB LIN amount? | VERB amount LIN
 turn: VERB ROT amount? | VERB amount ROT
 amount: BY? NUM UNIT?
+undirected: VERB amount
 
 stop: VERB
 
@@ -56,7 +57,7 @@ _RULE_ACTIONS = {
     "move": "move",
     "turn": "turn",
     "stop": "stop",
-}
+}  # "undirected" takes its action from the verb or unit (see CommandGrammar)
 _TERMINAL_SLOTS = {
     "VERB": "verb",
     "DET": "determiner",
@@ -102,9 +103,21 @@ class CommandGrammar:
         except UnexpectedInput as error:
             raise NotUnderstood(_explain(error, words)) from None
         command = tree.children[0]
-        frame = Frame(action=_RULE_ACTIONS[command.data])
+        frame = Frame(action=_RULE_ACTIONS.get(command.data, "move"))
         self._collect(frame, command)
+        if command.data == "undirected":
+            frame.action = self._undirected_action(frame)
         return frame
+
+    def _undirected_action(self, frame: Frame) -> str:
+        """"turn 90 degrees", "move 2 meters": read as the action the verb or unit implies, so
+        that the slot check can say which way is missing."""
+        lexicon = self._words.lexicon
+        actions = lexicon.verbs.get(frame.verb or "", frozenset())
+        unit = lexicon.units.get(frame.unit or "", (None, 1.0))[0]
+        if "turn" in actions or unit == "degree":
+            return "turn"
+        return "move"
 
     def _collect(self, frame: Frame, tree: Tree) -> None:
         for child in tree.children:

@@ -17,6 +17,7 @@ import yaml
 from vgpn_bt.language.instruction import ACTIONS, DIRECTIONS, UNITS
 
 _NUMBER = re.compile(r"\d+(?:\.\d+)?")
+NOT_BEFORE_NOUN = "not-before-noun"
 LEXICON_PATH = Path(__file__).with_name("lexicon.yaml")
 
 # Word classes: the shape-string key of a word and its grammar terminal (upper-cased).
@@ -52,7 +53,8 @@ class Lexicon:
         default_units: action -> the unit an amount without one is in.
         limits: instruction unit -> largest amount accepted.
         contractions: contraction -> expansion.
-        rewrites: (words, replacement) pairs, applied in order.
+        rewrites: (words, replacement, before_noun) rows, applied in order; a row whose
+            ``before_noun`` is False is skipped when a noun-like word follows.
         polite_prefixes / trailing_courtesy: word sequences stripped from either end.
         negations: words that make a command refused.
         synonyms: other name -> object category.
@@ -70,7 +72,7 @@ class Lexicon:
     default_units: dict[str, str]
     limits: dict[str, float]
     contractions: dict[str, str]
-    rewrites: tuple[tuple[str, str], ...]
+    rewrites: tuple[tuple[str, str, bool], ...]
     polite_prefixes: tuple[str, ...]
     trailing_courtesy: tuple[str, ...]
     negations: frozenset[str]
@@ -151,12 +153,20 @@ class Lexicon:
             default_units=dict(data["default_units"]),
             limits={unit: float(limit) for unit, limit in data["limits"].items()},
             contractions=dict(data["contractions"]),
-            rewrites=tuple((str(a), str(b)) for a, b in data["rewrites"]),
+            rewrites=tuple(_rewrite(row) for row in data["rewrites"]),
             polite_prefixes=tuple(data["polite_prefixes"]),
             trailing_courtesy=tuple(data["trailing_courtesy"]),
             negations=frozenset(str(word) for word in data["negations"]),
             synonyms=dict(data.get("synonyms", {})),
         )
+
+
+def _rewrite(row: list[str]) -> tuple[str, str, bool]:
+    if len(row) == 2:
+        return str(row[0]), str(row[1]), True
+    if len(row) == 3 and row[2] == NOT_BEFORE_NOUN:
+        return str(row[0]), str(row[1]), False
+    raise ValueError(f"rewrite {row!r}: expected [words, replacement] or a {NOT_BEFORE_NOUN} mark")
 
 
 def _is_number(word: str) -> bool:

@@ -101,7 +101,9 @@ contractions:
   "you'll": "you will"
 
 # Word-sequence rewrites, applied in order on whole words after numbers and units. They turn
-# several wordings into one so that spaCy's trees stay few and stable.
+# several wordings into one so that spaCy's trees stay few and stable. A row marked
+# not-before-noun is skipped when an object, attribute or unknown word follows: "turn left" and
+# "turn to the left by 90 degrees" are directions, "go to the left door" is not.
 rewrites:
   - ["stop moving", "stop"]
   - ["stand still", "stop"]
@@ -120,12 +122,12 @@ rewrites:
   - ["toward", "to"]
   - ["over to", "to"]
   - ["up to", "to"]
-  - ["to the left", "leftward"]
-  - ["to the right", "rightward"]
-  - ["to your left", "leftward"]
-  - ["to your right", "rightward"]
-  - ["left", "leftward"]
-  - ["right", "rightward"]
+  - ["to the left", "leftward", not-before-noun]
+  - ["to the right", "rightward", not-before-noun]
+  - ["to your left", "leftward", not-before-noun]
+  - ["to your right", "rightward", not-before-noun]
+  - ["left", "leftward", not-before-noun]
+  - ["right", "rightward", not-before-noun]
 
 # Courtesy around a command, removed from either end until none is left.
 polite_prefixes:

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import re
 import unicodedata
+from collections.abc import Callable
 
 from vgpn_bt.language.errors import NotUnderstood
 from vgpn_bt.language.numbers import numbers_to_digits
@@ -44,7 +45,10 @@ class Normaliser:
         self._words = words
         lexicon = words.lexicon
         self._unit_words = frozenset(lexicon.units) | frozenset(lexicon.unit_aliases)
-        self._rewrites = [(tuple(a.split()), tuple(b.split())) for a, b in lexicon.rewrites]
+        self._rewrites = [
+            (tuple(a.split()), tuple(b.split()), before_noun)
+            for a, b, before_noun in lexicon.rewrites
+        ]
         self._prefixes = sorted(
             (tuple(p.split()) for p in lexicon.polite_prefixes), key=len, reverse=True
         )
@@ -82,8 +86,9 @@ class Normaliser:
         if not words:
             raise NotUnderstood("only courtesy, no command")
         words = self._drop_intensifier(words)
-        for pattern, replacement in self._rewrites:
-            words = _replace(words, pattern, replacement)
+        for pattern, replacement, before_noun in self._rewrites:
+            guard = None if before_noun else self._is_noun_like
+            words = _replace(words, pattern, replacement, unless_followed_by=guard)
         words = self._join_phrases(words)
         if len(words) > MAX_WORDS:
             raise NotUnderstood(f"too long for a command: {len(words)} words (limit {MAX_WORDS})")
@@ -117,6 +122,10 @@ class Normaliser:
         if len(words) == 1 and any((words[0],) == p for p in [*self._prefixes, *self._suffixes]):
             return []
         return words
+
+    def _is_noun_like(self, word: str) -> bool:
+        """An object, an attribute or an unknown word: what may follow "the left" in a name."""
+        return self._words.lexicon.word_class(word) is None
 
     def _drop_intensifier(self, words: list[str]) -> list[str]:
         """ "stop right there" -> "stop there", but "turn right there" keeps its direction."""
@@ -175,14 +184,26 @@ def _to_ascii(text: str) -> str:
     return "".join(out)
 
 
-def _replace(words: list[str], pattern: tuple[str, ...], replacement: tuple[str, ...]) -> list[str]:
+def _replace(
+    words: list[str],
+    pattern: tuple[str, ...],
+    replacement: tuple[str, ...],
+    *,
+    unless_followed_by: Callable[[str], bool] | None,
+) -> list[str]:
     if pattern[0] not in words:
         return words
     out: list[str] = []
     index = 0
     size = len(pattern)
     while index < len(words):
-        if tuple(words[index : index + size]) == pattern:
+        following = words[index + size] if index + size < len(words) else None
+        blocked = (
+            unless_followed_by is not None
+            and following is not None
+            and unless_followed_by(following)
+        )
+        if not blocked and tuple(words[index : index + size]) == pattern:
             out.extend(replacement)
             index += size
         else:

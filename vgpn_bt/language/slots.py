@@ -90,6 +90,12 @@ def _goto(frame: Frame, words: CommandWords) -> Instruction:
     category = None
     if frame.object is not None:
         category = words.category_of(frame.object)
+        singular = words.category_of(frame.object[:-1]) if frame.object.endswith("s") else None
+        if category is None and singular is not None:
+            raise NotUnderstood(
+                f"{spoken(frame.object)!r} is more than one {singular}: say which one",
+                word=spoken(frame.object),
+            )
         if category is None:
             raise NotUnderstood(
                 f"unknown object {spoken(frame.object)!r}", word=spoken(frame.object)

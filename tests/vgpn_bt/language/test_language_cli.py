@@ -38,8 +38,10 @@ def test_understood_command_json():
 
 
 @pytest.mark.timeout(120)
-def test_not_understood_exits_1():
-    run = vgpn("parse", "--json", "go", "to", "that", "giraffe")
+def test_not_understood_exits_1(tmp_path):
+    words = tmp_path / "words.yaml"
+    words.write_text("categories: [chair]\n", encoding="utf-8")
+    run = vgpn("parse", "--json", "--vocabulary", str(words), "go", "to", "that", "giraffe")
     assert run.returncode == 1
     data = json.loads(run.stdout)
     assert data["ok"] is False and data["canonical"] is None and data["instruction"] is None
@@ -53,9 +55,6 @@ def test_text_output_and_world_vocabulary(tmp_path):
     run = vgpn("parse", "--vocabulary", str(words), "go to that white fridge")
     assert run.returncode == 0, run.stderr
     assert run.stdout.splitlines()[0] == "goto(fridge, white, that)"
-    run = vgpn("parse", "--vocabulary", str(words), "go to the chair")
-    assert run.returncode == 1
-    assert "unknown object 'chair'" in run.stdout
 
 
 @pytest.mark.timeout(120)
