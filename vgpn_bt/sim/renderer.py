@@ -1,17 +1,24 @@
 """Ray-cast RGB-D rendering of the simulated room: the floor, boxes and the people's capsules.
 
-One ray per pixel of the colour image, cast from the camera's optical centre. Depth is the
-camera-z distance (what the Xtion reports, not the range along the ray), in millimetres as
-uint16, 0 where nothing was hit or the hit is outside the sensor's range. Each primitive is only
-tested against the pixels inside its projected bounding box, so small objects cost little.
+One ray per pixel of the colour image, from the camera's optical centre. Depth is the camera-z
+distance (what the Xtion reports, not the range along the ray), in millimetres as uint16, 0
+where nothing was hit or the hit is outside the sensor's range.
+
+Everything is computed in the optical frame, where a pixel's ray is ``t (X, Y, 1)`` with
+``X = (u - cx) / fx``, ``Y = (v - cy) / fy`` and ``t`` is the depth itself:
+
+* the floor and each visible box face are planes ``n . p = c``, so ``depth = c / (n . r)``;
+  a face's pixels are the projection of its (near-plane clipped) quadrilateral, filled by
+  OpenCV;
+* capsules are solved as quadratics inside the image rectangle that bounds them.
 """
 
 from __future__ import annotations
 
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
+import cv2
 import numpy as np
 
 from drivers.xtion.frame import Intrinsics, RgbdFrame
@@ -22,6 +29,7 @@ FLOOR_RGB = ((0.78, 0.74, 0.66), (0.68, 0.64, 0.56))
 BACKGROUND_RGB = (0.55, 0.62, 0.70)
 _LIGHT = np.array([0.4, 0.3, 1.0]) / np.linalg.norm([0.4, 0.3, 1.0])
 _NEAR_M = 0.02
+_SUBPIXEL_BITS = 4  # fixed-point precision of the polygon fill
 # Corner index pairs of the 12 edges of a box whose corners are listed as in Box.corners().
 _BOX_EDGES = np.array(
     [[i, j] for i in range(8) for j in range(i + 1, 8) if bin(i ^ j).count("1") == 1]
@@ -29,28 +37,15 @@ _BOX_EDGES = np.array(
 
 
 class RenderError(ValueError):
-    """A camera pose or intrinsics the renderer cannot use."""
-
-
-@dataclass(frozen=True)
-class _Window:
-    """A pixel rectangle [v0, v1) x [u0, u1)."""
-
-    v0: int
-    v1: int
-    u0: int
-    u1: int
-
-    @property
-    def slices(self) -> tuple[slice, slice]:
-        return slice(self.v0, self.v1), slice(self.u0, self.u1)
+    """A camera pose the renderer cannot use."""
 
 
 class SceneRenderer:
     """Renders a static set of boxes plus the (posable) people.
 
     Args:
-        boxes: furniture and walls.
+        boxes: furniture and walls (fixed: the floor and boxes seen from an unchanged camera
+            pose are drawn once and reused).
         people: the people; their capsules are read at every render, so a new pointing pose
             shows in the next frame.
         max_depth_m: hits farther than this read 0 in the depth image (the Xtion gives up at
@@ -73,7 +68,8 @@ class SceneRenderer:
         self.max_depth_m = float(max_depth_m)
         self.min_depth_m = float(min_depth_m)
         self.floor_tile_m = float(floor_tile_m)
-        self._rays: dict[Intrinsics, np.ndarray] = {}
+        self._rays: dict[Intrinsics, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
+        self._static: tuple[tuple, np.ndarray, np.ndarray] | None = None
 
     def render(
         self,
@@ -99,32 +95,18 @@ class SceneRenderer:
         T = np.asarray(T_map_camera, dtype=float)
         if T.shape != (4, 4) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
             raise RenderError(f"T_map_camera must be a 4x4 rigid transform, got {T!r}")
-        rotation, origin = T[:3, :3], T[:3, 3]
-        rays_camera, dd = self._camera_rays(intrinsics)
-        h, w = intrinsics.height, intrinsics.width
-        rays = (rotation.astype(np.float32) @ rays_camera.reshape(3, -1)).reshape(3, h, w)
-        zbuf = np.full((h, w), np.inf, dtype=np.float32)
-        colour = np.empty((h, w, 3), dtype=np.uint8)
-        colour[:] = _to_rgb8(BACKGROUND_RGB)
-        self._draw_floor(origin, rays, zbuf, colour)
-        T_camera_map = np.linalg.inv(T)
-        for box in self.boxes:
-            window = _window(box.corners(), _BOX_EDGES, T_camera_map, intrinsics)
-            if window is not None:
-                self._draw_box(box, origin, rays, window, zbuf, colour)
+        view = _View(T, intrinsics, *self._camera_rays(intrinsics))
+        zbuf, colour = self._static_layer(view)
         for person in self.people:
             for capsule in person.capsules():
-                window = _window(capsule.bounds(), _BOX_EDGES, T_camera_map, intrinsics)
-                if window is not None:
-                    self._draw_capsule(capsule, origin, rays, dd, window, zbuf, colour)
+                self._draw_capsule(capsule, view, zbuf, colour)
         valid = (zbuf >= self.min_depth_m) & (zbuf <= self.max_depth_m)
         zbuf[~valid] = 0.0
         zbuf *= 1000.0
         zbuf += 0.5
-        depth_mm = zbuf.astype(np.uint16)
         return RgbdFrame(
             rgb=colour,
-            depth_mm=depth_mm,
+            depth_mm=zbuf.astype(np.uint16),
             intrinsics=intrinsics,
             timestamp_us=timestamp_us,
             frame_index=frame_index,
@@ -132,106 +114,177 @@ class SceneRenderer:
             color_frame_index=frame_index,
         )
 
-    def _camera_rays(self, intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray]:
-        """Per-pixel ray directions in the optical frame with z = 1, (3, H, W) float32, and
-        their squared lengths (H, W) (the same in any frame)."""
+    def _static_layer(self, view: _View) -> tuple[np.ndarray, np.ndarray]:
+        """Depth and colour of the floor and the boxes (copies), reused while the camera stays
+        where it was: a robot waiting for a command sees the same room every frame."""
+        key = (view.intrinsics, view.T.tobytes())
+        if self._static is None or self._static[0] != key:
+            h, w = view.intrinsics.height, view.intrinsics.width
+            zbuf = np.full((h, w), np.inf, dtype=np.float32)
+            colour = np.empty((h, w, 3), dtype=np.uint8)
+            colour[:] = _to_rgb8(BACKGROUND_RGB)
+            self._draw_floor(view, zbuf, colour)
+            for box in self.boxes:
+                self._draw_box(box, view, zbuf, colour)
+            self._static = (key, zbuf, colour)
+        return self._static[1].copy(), self._static[2].copy()
+
+    def _camera_rays(self, intrinsics: Intrinsics) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per-pixel X, Y of the rays (X, Y, 1) and their squared lengths, (H, W) float32."""
         cached = self._rays.get(intrinsics)
         if cached is None:
             v, u = np.mgrid[0 : intrinsics.height, 0 : intrinsics.width].astype(np.float32)
-            rays = np.stack(
-                (
-                    (u - intrinsics.cx) / intrinsics.fx,
-                    (v - intrinsics.cy) / intrinsics.fy,
-                    np.ones_like(u),
-                )
-            ).astype(np.float32)
-            cached = rays, np.sum(rays * rays, axis=0)
+            x = ((u - intrinsics.cx) / intrinsics.fx).astype(np.float32)
+            y = ((v - intrinsics.cy) / intrinsics.fy).astype(np.float32)
+            cached = x, y, (x * x + y * y + 1.0).astype(np.float32)
             self._rays[intrinsics] = cached
         return cached
 
-    def _draw_floor(self, origin, rays, zbuf, colour) -> None:
-        """The floor plane z = 0 with a checkerboard; lit from above, so one shade per tile."""
-        if origin[2] <= 0.0:
+    def _draw_floor(self, view: _View, zbuf, colour) -> None:
+        """The plane z = 0 with a checkerboard; lit from above, so one shade per tile."""
+        height = float(view.origin[2])
+        if height <= 0.0:
             return
-        dz = rays[2]
+        up = view.R[2]  # the map's z axis: p_map.z = up . p_camera + height
+        denom = view.dot(up)
+        hit = denom < -1e-6
         with np.errstate(divide="ignore"):
-            t = -float(origin[2]) / dz
-        hit = dz < -1e-6
-        x = t * rays[0]
-        x += float(origin[0])
-        y = t * rays[1]
-        y += float(origin[1])
-        x /= self.floor_tile_m
-        y /= self.floor_tile_m
-        parity = (np.floor(x) + np.floor(y)).astype(np.int32) & 1
+            t = (-height / denom).astype(np.float32)
+        x = view.dot(view.R[0])
+        x *= t
+        x += float(view.origin[0])
+        y = view.dot(view.R[1])
+        y *= t
+        y += float(view.origin[1])
+        tiles = np.floor(x / self.floor_tile_m) + np.floor(y / self.floor_tile_m)
+        odd = (tiles.astype(np.int32) & 1).astype(bool)
         shade = 0.3 + 0.7 * float(_LIGHT[2])
         np.copyto(zbuf, t, where=hit)
-        for tile in (0, 1):
-            colour[hit & (parity == tile)] = _to_rgb8(np.asarray(FLOOR_RGB[tile]) * shade)
+        colour[hit & ~odd] = _to_rgb8(np.asarray(FLOOR_RGB[0]) * shade)
+        colour[hit & odd] = _to_rgb8(np.asarray(FLOOR_RGB[1]) * shade)
 
-    def _draw_box(self, box: Box, origin, rays, window: _Window, zbuf, colour) -> None:
-        """Slab test; each visible face gets one flat shade (the camera is outside the box)."""
-        rows, cols = window.slices
-        dx, dy, dz = rays[0][rows, cols], rays[1][rows, cols], rays[2][rows, cols]
+    def _draw_box(self, box: Box, view: _View, zbuf, colour) -> None:
+        """The faces turned toward the camera, as filled polygons with plane depth.
+
+        Filled polygons share their edge pixels, where a neighbour face's plane extends in front
+        of the box; for a convex body seen from outside the visible face is the *farthest* of
+        the front-face planes, so faces are combined by maximum before the depth test.
+        """
         c, s = math.cos(box.yaw), math.sin(box.yaw)
-        half = (box.size[0] / 2.0, box.size[1] / 2.0, box.size[2] / 2.0)
-        ox, oy = float(origin[0]) - box.center[0], float(origin[1]) - box.center[1]
-        o_local = (c * ox + s * oy, -s * ox + c * oy, float(origin[2]) - box.base_z - half[2])
-        d_local = (c * dx + s * dy, -s * dx + c * dy, dz)
-        near_axes = []
-        t_near = t_far = None
-        with np.errstate(divide="ignore", invalid="ignore"):
-            for axis in range(3):
-                inv = 1.0 / d_local[axis]
-                t1 = (-half[axis] - o_local[axis]) * inv
-                t2 = (half[axis] - o_local[axis]) * inv
-                lo = np.fmin(t1, t2)
-                near_axes.append(lo)
-                t_near = lo if t_near is None else np.fmax(t_near, lo)
-                hi = np.fmax(t1, t2)
-                t_far = hi if t_far is None else np.fmin(t_far, hi)
-        sub_z = zbuf[rows, cols]
-        hit = (t_near <= t_far) & (t_near > _NEAR_M) & (t_near < sub_z)
-        if not hit.any():
-            return
-        # Face normals: the face of each slab that looks toward the camera, in the map frame.
-        signs = [1.0 if o >= 0 else -1.0 for o in o_local]
-        normals = np.array([[c * signs[0], s * signs[0], 0.0], [-s * signs[1], c * signs[1], 0.0],
-                            [0.0, 0.0, signs[2]]])
-        to_camera = origin - np.array([box.center[0], box.center[1], box.base_z + half[2]])
-        to_camera /= max(float(np.linalg.norm(to_camera)), 1e-9)
-        face_rgb = np.asarray(box.rgb) * _shade(normals @ _LIGHT, normals @ to_camera)[:, None]
-        np.copyto(sub_z, t_near, where=hit)
-        sub_colour = colour[rows, cols]
-        remaining = hit
+        half = np.array([box.size[0] / 2.0, box.size[1] / 2.0, box.size[2] / 2.0])
+        centre = np.array([box.center[0], box.center[1], box.base_z + half[2]])
+        axes = np.array([[c, s, 0.0], [-s, c, 0.0], [0.0, 0.0, 1.0]])  # rows: the box's axes
+        local_origin = axes @ (view.origin - centre)
+        corners = box.corners()
+        corner_local = (corners - centre) @ axes.T
+        faces = []
         for axis in range(3):
-            face = remaining & (near_axes[axis] == t_near) if axis < 2 else remaining
-            sub_colour[face] = _to_rgb8(face_rgb[axis])
-            remaining = remaining & ~face
+            if abs(local_origin[axis]) <= half[axis]:
+                continue  # the camera is between this pair of faces: neither faces it
+            sign = 1.0 if local_origin[axis] > 0 else -1.0
+            on_face = np.isclose(corner_local[:, axis], sign * half[axis])
+            loop = corners[on_face][[0, 1, 3, 2]]  # corner order -> a loop round the face
+            normal = sign * axes[axis]
+            face = self._face_depth(loop, normal, view)
+            if face is not None:
+                rgb = np.asarray(box.rgb) * _shade(
+                    float(normal @ _LIGHT), float(normal @ _unit(view.origin - centre))
+                )
+                faces.append((*face, _to_rgb8(rgb)))
+        if not faces:
+            return
+        v0 = min(f[0] for f in faces)
+        v1 = max(f[1] for f in faces)
+        u0 = min(f[2] for f in faces)
+        u1 = max(f[3] for f in faces)
+        depth = np.full((v1 - v0, u1 - u0), -np.inf, dtype=np.float32)
+        which = np.full(depth.shape, -1, dtype=np.int8)
+        for index, (fv0, fv1, fu0, fu1, mask, t, _) in enumerate(faces):
+            sub = depth[fv0 - v0 : fv1 - v0, fu0 - u0 : fu1 - u0]
+            farther = mask & (t > sub)
+            np.copyto(sub, t, where=farther)
+            which[fv0 - v0 : fv1 - v0, fu0 - u0 : fu1 - u0][farther] = index
+        rows, cols = slice(v0, v1), slice(u0, u1)
+        sub_z = zbuf[rows, cols]
+        hit = (which >= 0) & (depth < sub_z) & (depth > _NEAR_M)
+        np.copyto(sub_z, depth, where=hit)
+        sub_colour = colour[rows, cols]
+        for index, face in enumerate(faces):
+            sub_colour[hit & (which == index)] = face[-1]
 
-    def _draw_capsule(
-        self, capsule: Capsule, origin, rays, dd, window: _Window, zbuf, colour
-    ) -> None:
-        rows, cols = window.slices
-        d = (rays[0][rows, cols], rays[1][rows, cols], rays[2][rows, cols])
-        a, b = np.asarray(capsule.a, float), np.asarray(capsule.b, float)
-        t = _ray_capsule(origin, d, dd[rows, cols], a, b, capsule.radius)
+    def _face_depth(self, face_map, normal_map, view: _View):
+        """A face's pixels and their plane depth: (v0, v1, u0, u1, mask, depth) or None."""
+        polygon = _clip_near(view.to_camera(face_map))
+        if polygon is None:
+            return None
+        pixels = view.intrinsics.project(polygon)
+        w, h = view.intrinsics.width, view.intrinsics.height
+        u0 = int(np.clip(math.floor(pixels[:, 0].min()), 0, w))
+        u1 = int(np.clip(math.ceil(pixels[:, 0].max()) + 1, 0, w))
+        v0 = int(np.clip(math.floor(pixels[:, 1].min()), 0, h))
+        v1 = int(np.clip(math.ceil(pixels[:, 1].max()) + 1, 0, h))
+        if u0 >= u1 or v0 >= v1:
+            return None
+        mask = np.zeros((v1 - v0, u1 - u0), dtype=np.uint8)
+        # Keep the fixed-point coordinates well inside int32 for faces reaching the near plane.
+        limit = 2**30 >> _SUBPIXEL_BITS
+        local = np.clip(pixels - (u0, v0), -limit, limit) * (1 << _SUBPIXEL_BITS)
+        cv2.fillConvexPoly(mask, np.rint(local).astype(np.int32), 1, cv2.LINE_8, _SUBPIXEL_BITS)
+        normal = view.R.T @ normal_map  # in the optical frame
+        offset = float(normal @ polygon[0])  # the plane: normal . p = offset
+        with np.errstate(divide="ignore", invalid="ignore"):
+            t = offset / view.dot(normal, slice(v0, v1), slice(u0, u1))
+        return v0, v1, u0, u1, mask.view(bool), t
+
+    def _draw_capsule(self, capsule: Capsule, view: _View, zbuf, colour) -> None:
+        window = _window(view.to_camera(capsule.bounds()), view.intrinsics)
+        if window is None:
+            return
+        rows, cols = window
+        a = view.to_camera(np.asarray(capsule.a, float)[None])[0]
+        b = view.to_camera(np.asarray(capsule.b, float)[None])[0]
+        x, y, dd = view.x[rows, cols], view.y[rows, cols], view.dd[rows, cols]
+        t = _ray_capsule(x, y, dd, a, b, capsule.radius)
         sub_z = zbuf[rows, cols]
         hit = (t > _NEAR_M) & (t < sub_z)
         if not hit.any():
             return
         th = t[hit]
-        points = np.stack([float(origin[i]) + th * d[i][hit] for i in range(3)], axis=-1)
+        points = np.stack((x[hit] * th, y[hit] * th, th), axis=-1)  # optical frame
         ab = b - a
-        denom = float(ab @ ab)
-        k = np.clip((points - a) @ ab / denom, 0.0, 1.0) if denom > 0 else np.zeros(len(points))
+        k = np.clip((points - a) @ ab / max(float(ab @ ab), 1e-12), 0.0, 1.0)
         normals = points - (a + k[:, None] * ab)
         normals /= np.maximum(np.linalg.norm(normals, axis=-1, keepdims=True), 1e-9)
-        to_camera = origin - points
-        to_camera /= np.maximum(np.linalg.norm(to_camera, axis=-1, keepdims=True), 1e-9)
-        shade = _shade(normals @ _LIGHT, np.sum(normals * to_camera, axis=-1))
+        facing = -np.sum(normals * points, axis=-1) / np.linalg.norm(points, axis=-1)
+        shade = _shade(normals @ (view.R.T @ _LIGHT), facing)
         sub_z[hit] = th
         colour[rows, cols][hit] = _to_rgb8(np.asarray(capsule.rgb) * shade[:, None])
+
+
+class _View:
+    """A camera pose with the image's static rays: frame changes and per-pixel dot products."""
+
+    def __init__(self, T_map_camera, intrinsics, x, y, dd) -> None:
+        self.T = T_map_camera
+        self.R = T_map_camera[:3, :3]
+        self.origin = T_map_camera[:3, 3]
+        self.intrinsics = intrinsics
+        self.x, self.y, self.dd = x, y, dd
+
+    def to_camera(self, points_map: np.ndarray) -> np.ndarray:
+        """Map points (N, 3) in the optical frame."""
+        return (points_map - self.origin) @ self.R
+
+    def dot(self, vector_camera, rows=slice(None), cols=slice(None)) -> np.ndarray:
+        """``vector . (X, Y, 1)`` for the pixels in [rows, cols], float32."""
+        out = self.x[rows, cols] * np.float32(vector_camera[0])
+        out += self.y[rows, cols] * np.float32(vector_camera[1])
+        out += np.float32(vector_camera[2])
+        return out
+
+
+def _unit(v: np.ndarray) -> np.ndarray:
+    return v / max(float(np.linalg.norm(v)), 1e-12)
 
 
 def _to_rgb8(rgb: np.ndarray | tuple) -> np.ndarray:
@@ -239,30 +292,44 @@ def _to_rgb8(rgb: np.ndarray | tuple) -> np.ndarray:
     return np.clip(np.asarray(rgb, dtype=float) * 255.0 + 0.5, 0, 255).astype(np.uint8)
 
 
-def _shade(light_cos: np.ndarray | float, facing_cos: np.ndarray) -> np.ndarray:
+def _shade(light_cos, facing_cos):
     """Ambient + sun + a headlight, so faces turned toward the camera stay readable."""
-    return (
-        0.30 + 0.40 * np.maximum(light_cos, 0.0) + 0.30 * np.maximum(facing_cos, 0.0)
-    ).astype(np.float32)
+    return 0.30 + 0.40 * np.maximum(light_cos, 0.0) + 0.30 * np.maximum(facing_cos, 0.0)
 
 
-def _window(
-    corners_map: np.ndarray, edges: np.ndarray, T_camera_map: np.ndarray, intrinsics: Intrinsics
-) -> _Window | None:
-    """The pixels a convex body inside this box (8 corners, 12 edges) can cover; None if none.
+def _clip_near(polygon: np.ndarray) -> np.ndarray | None:
+    """A convex polygon (N, 3) in the optical frame, cut to the part in front of the near
+    plane; None if nothing is left."""
+    out = []
+    count = len(polygon)
+    for i in range(count):
+        p, q = polygon[i], polygon[(i + 1) % count]
+        p_in, q_in = p[2] > _NEAR_M, q[2] > _NEAR_M
+        if p_in:
+            out.append(p)
+        if p_in != q_in:
+            k = (_NEAR_M - p[2]) / (q[2] - p[2])
+            crossing = p + k * (q - p)
+            crossing[2] = _NEAR_M * (1.0 + 1e-6)
+            out.append(crossing)
+    return np.array(out) if len(out) >= 3 else None
+
+
+def _window(corners_camera: np.ndarray, intrinsics: Intrinsics):
+    """The pixel rectangle (rows, cols slices) a convex body inside these box corners (8, 3)
+    can cover, or None.
 
     Perspective maps the part of a convex body in front of the camera to a convex image
     region, so the corners in front plus the points where the box's edges cross the near plane
     bound it.
     """
-    points = corners_map @ T_camera_map[:3, :3].T + T_camera_map[:3, 3]
-    z = points[:, 2]
+    z = corners_camera[:, 2]
     front = z > _NEAR_M
     if not front.any():
         return None
-    bounding = [points[front]]
+    bounding = [corners_camera[front]]
     if not front.all():
-        p, q = points[edges[:, 0]], points[edges[:, 1]]
+        p, q = corners_camera[_BOX_EDGES[:, 0]], corners_camera[_BOX_EDGES[:, 1]]
         crossing = (p[:, 2] > _NEAR_M) != (q[:, 2] > _NEAR_M)
         p, q = p[crossing], q[crossing]
         k = (2.0 * _NEAR_M - p[:, 2]) / (q[:, 2] - p[:, 2])  # just in front of the near plane
@@ -275,33 +342,26 @@ def _window(
     v1 = int(np.clip(math.ceil(pixels[:, 1].max()) + 1, 0, h))
     if u0 >= u1 or v0 >= v1:
         return None
-    return _Window(v0, v1, u0, u1)
+    return slice(v0, v1), slice(u0, u1)
 
 
 def _ray_capsule(
-    origin: np.ndarray,
-    d: tuple[np.ndarray, np.ndarray, np.ndarray],
-    dd: np.ndarray,
-    a: np.ndarray,
-    b: np.ndarray,
-    radius: float,
+    x: np.ndarray, y: np.ndarray, dd: np.ndarray, a: np.ndarray, b: np.ndarray, radius: float
 ) -> np.ndarray:
-    """Ray parameter of the first hit of rays ``origin + t d`` on a capsule; inf on a miss.
+    """Depth of the first hit of the rays ``t (x, y, 1)`` from the origin on a capsule (ends a,
+    b in the optical frame); inf on a miss.
 
-    ``d`` are the ray directions' components (any length, ``dd`` their squared lengths), so t
-    is in the rays' own scale (camera-z depth for the renderer's rays). The capsule is the
-    union of a finite cylinder and two end spheres, so for an outside origin its first hit is
-    the nearest of the three first hits (an end disc lies inside its sphere, which is met
-    first there).
+    The capsule is the union of a finite cylinder and two end spheres, so for an outside
+    origin its first hit is the nearest of the three first hits (an end disc lies inside its
+    sphere, which is met first there).
     """
     result = np.full(dd.shape, np.inf, dtype=np.float32)
     ba = b - a
-    oa = origin - a
+    oa = -a
     baba = float(ba @ ba)
     if baba > 1e-12:
-        bx, by, bz = (float(v) for v in ba)
-        bard = d[0] * bx + d[1] * by + d[2] * bz
-        rdoa = d[0] * float(oa[0]) + d[1] * float(oa[1]) + d[2] * float(oa[2])
+        bard = x * float(ba[0]) + y * float(ba[1]) + float(ba[2])
+        rdoa = x * float(oa[0]) + y * float(oa[1]) + float(oa[2])
         baoa = float(ba @ oa)
         qa = baba * dd - bard * bard
         qb = baba * rdoa - baoa * bard
@@ -309,13 +369,12 @@ def _ray_capsule(
         disc = qb * qb - qa * qc
         with np.errstate(divide="ignore", invalid="ignore"):
             t_body = (-qb - np.sqrt(disc)) / qa
-        y = baoa + t_body * bard
-        body = (disc >= 0) & (qa > 1e-9) & (y > 0) & (y < baba) & (t_body > 0)
+        along = baoa + t_body * bard
+        body = (disc >= 0) & (qa > 1e-9) & (along > 0) & (along < baba) & (t_body > 0)
         result[body] = t_body[body]
     for end in (a, b) if baba > 1e-12 else (a,):
-        oc = origin - end
-        sb = d[0] * float(oc[0]) + d[1] * float(oc[1]) + d[2] * float(oc[2])
-        disc = sb * sb - dd * (float(oc @ oc) - radius * radius)
+        sb = -(x * float(end[0]) + y * float(end[1]) + float(end[2]))
+        disc = sb * sb - dd * (float(end @ end) - radius * radius)
         with np.errstate(invalid="ignore"):
             t_end = (-sb - np.sqrt(disc)) / dd
         sphere = (disc > 0) & (t_end > 0) & (t_end < result)

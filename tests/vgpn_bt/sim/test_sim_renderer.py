@@ -146,3 +146,20 @@ def test_the_camera_follows_the_base_pose():
     T = camera.last_T_map_camera
     assert T[:3, 3] == pytest.approx([1.0, 2.0, HEIGHT])
     assert T[:3, 2] @ np.array([0.0, 1.0, 0.0]) == pytest.approx(math.cos(math.radians(15)))
+
+
+def test_reusing_the_room_between_frames_never_shows_a_stale_view():
+    person = person_in_front()
+    renderer = SceneRenderer(boxes=[Box(center=(4.0, 1.0), size=(0.5, 0.5, 1.0))],
+                             people=[person])
+    here, there = level_camera(), level_camera(x=0.5, y=-0.3)
+    first = renderer.render(here, INTRINSICS)
+    renderer.render(there, INTRINSICS)
+    again = renderer.render(here, INTRINSICS)
+    assert np.array_equal(first.depth_mm, again.depth_mm)
+    assert np.array_equal(first.rgb, again.rgb)
+    person.point_at((1.0, -1.5))  # the person moves while the camera stands still
+    pointing = renderer.render(here, INTRINSICS)
+    fresh = SceneRenderer(boxes=renderer.boxes, people=[person]).render(here, INTRINSICS)
+    assert not np.array_equal(pointing.depth_mm, first.depth_mm)
+    assert np.array_equal(pointing.depth_mm, fresh.depth_mm)
