@@ -65,7 +65,7 @@
       <output_port name="id" default="{/interaction/id}">this interaction's number, from 1 (int)</output_port>
       <output_port name="started" default="{/interaction/started}">monotonic start time (s)</output_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
-      <output_port name="done" default="{/interaction/done}">the id of the last finished interaction (int)</output_port>
+      <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
     </Action>
     <Action ID="CaptureFrame">
       <input_port name="timeout" type="double" default="1.0">seconds to wait for a frame</input_port>
@@ -144,6 +144,10 @@
       <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
       <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
     </Action>
+    <Condition ID="NavigationResultIs">
+      <input_port name="reasons" type="std::string">NavigationResult reasons separated by |, e.g. no_path|goal_unreachable</input_port>
+      <input_port name="result" default="{/navigation/result}">arrived, or why the goal failed (str)</input_port>
+    </Condition>
     <Control ID="Parallel">
       <input_port name="policy" type="std::string" default="success_on_one">success_on_all or success_on_one</input_port>
       <input_port name="synchronise" type="bool" default="true">success_on_all: stop ticking children that succeeded</input_port>
@@ -173,11 +177,13 @@
       <input_port name="instruction" default="{/command/instruction}">the parsed Instruction (fills {object})</input_port>
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
+      <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
     </Action>
     <Action ID="SayFailure">
       <input_port name="instruction" default="{/command/instruction}">the parsed Instruction (fills {object})</input_port>
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
+      <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
       <input_port name="failure" default="{/interaction/failure}">prompt key of the failure (str)</input_port>
     </Action>
     <Action ID="SetFailure">
@@ -189,6 +195,10 @@
     <Decorator ID="Timeout">
       <input_port name="duration" type="double">seconds before the child is stopped and fails</input_port>
     </Decorator>
+    <Condition ID="TranscriptIs">
+      <input_port name="words" type="std::string">accepted answers, separated by |, e.g. yes|yes please</input_port>
+      <input_port name="transcript" default="{/speech/transcript}">the recognised text (str)</input_port>
+    </Condition>
     <Action ID="TurnBy">
       <input_port name="angle_deg" type="double" default="nan">fixed turn (deg, left positive); nan: from the instruction</input_port>
       <input_port name="default_deg" type="double" default="90.0">turn when the instruction gives no amount (deg)</input_port>

@@ -17,7 +17,8 @@ Status = py_trees.common.Status
 
 
 class ParseCommand(WorkerLeaf):
-    """Dependency parse -> shape -> template -> Instruction; FAILURE ``not_understood`` if none."""
+    """Dependency parse -> shape -> template -> Instruction; FAILURE ``not_understood`` if none
+    (``no_such_object`` when the sentence names a thing the world does not have)."""
 
     SERVICES = ("executor", "parser")
     PORTS = (
@@ -46,7 +47,12 @@ class ParseCommand(WorkerLeaf):
     def finish(self, result: Any) -> py_trees.common.Status:
         self.write("parse_ms", self.elapsed_s * 1000.0)
         if not result.ok or result.instruction is None:
-            write_failure(self, "not_understood")
+            unknown = getattr(result, "unknown_word", None)
+            if unknown and str(result.error or "").startswith("unknown object"):
+                # A thing the world does not have: say so, naming it.
+                write_failure(self, "no_such_object", {"object": unknown})
+            else:
+                write_failure(self, "not_understood")
             self.feedback_message = f"not understood: {result.error}"
             return Status.FAILURE
         self.write("instruction", result.instruction)
@@ -102,3 +108,20 @@ class PointingNeeded(Leaf):
         self.write("needed", needed)
         self.feedback_message = "pointing needed" if needed else "voice is enough"
         return Status.SUCCESS if needed else Status.FAILURE
+
+
+class TranscriptIs(Leaf):
+    """Condition: SUCCESS when the transcript is one of ``words`` (e.g. a yes to a question)."""
+
+    KIND = "Condition"
+    PORTS = (InputPort("transcript", "/speech/transcript", "the recognised text (str)"),)
+    PARAMS = (Param("words", str, "accepted answers, separated by |, e.g. yes|yes please"),)
+
+    def __init__(self, name: str, *, words: str, remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        self.words = {" ".join(word.lower().split()) for word in words.split("|")}
+
+    def update(self) -> py_trees.common.Status:
+        heard = " ".join(str(self.read("transcript", "")).lower().split())
+        self.feedback_message = f"heard {heard!r}"
+        return Status.SUCCESS if heard in self.words else Status.FAILURE

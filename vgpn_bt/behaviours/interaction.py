@@ -16,6 +16,7 @@ from vgpn_bt.behaviours.ports import InputPort, Leaf, OutputPort, Param, Port
 FAILURE_KEY = "/interaction/failure"
 FAILURE_FIELDS_KEY = "/interaction/failure_fields"
 PROMPTS_KEY = "/interaction/prompts"
+PROMPT_KEYS_KEY = "/interaction/prompt_keys"
 
 #: The keys an interaction produces; BeginInteraction clears them so nothing stale is reused.
 INTERACTION_KEYS = (
@@ -70,7 +71,7 @@ class BeginInteraction(Leaf):
         OutputPort("id", "/interaction/id", "this interaction's number, from 1 (int)"),
         OutputPort("started", "/interaction/started", "monotonic start time (s)"),
         OutputPort("prompts", PROMPTS_KEY, "prompts spoken in this interaction (list of str)"),
-        OutputPort("done", "/interaction/done", "the id of the last finished interaction (int)"),
+        OutputPort("prompt_keys", PROMPT_KEYS_KEY, "their catalogue keys (list of str)"),
     )
 
     def __init__(self, name: str, *, remap: dict[str, str] | None = None) -> None:
@@ -85,6 +86,7 @@ class BeginInteraction(Leaf):
         self.write("id", number)
         self.write("started", time.monotonic())
         self.write("prompts", [])
+        self.write("prompt_keys", [])
         self.feedback_message = f"interaction {number}"
         return py_trees.common.Status.SUCCESS
 

@@ -19,13 +19,33 @@ from vgpn_bt.behaviours.speech import trigger_mode
 Status = py_trees.common.Status
 
 SUCCEEDED = frozenset({"succeeded"})
-FAILED = frozenset({"aborted", "canceled", "cancelled", "failed", "rejected"})
+FAILED = frozenset({"aborted", "canceled"})
+
+#: Navigation failure reasons (NavigationResult.reason) -> the prompt the robot says.
+REASON_PROMPTS = {
+    "bumped": "bumped",
+    "cliff": "bumped",
+    "wheel_drop": "bumped",
+    "collision_ahead": "unreachable",
+    "goal_unreachable": "unreachable",
+    "start_blocked": "unreachable",
+    "no_path": "unreachable",
+    "recoveries_exhausted": "unreachable",
+    "no_progress": "unreachable",
+}
 
 
-def goal_state(navigation: Any) -> str:
-    """The navigation goal lifecycle state as a lower-case name."""
-    status = navigation.status
-    return str(getattr(status, "name", status)).lower()
+def goal_outcome(navigation: Any, goal_id: Any) -> tuple[str, str]:
+    """(lifecycle state, reason) of goal ``goal_id`` (the service's current goal if unknown)."""
+    result = None
+    if goal_id is not None and hasattr(navigation, "result_of"):
+        try:
+            result = navigation.result_of(goal_id)
+        except KeyError:
+            result = None
+    if result is None:
+        return str(navigation.status), ""
+    return str(result.status), str(result.reason or "")
 
 
 class _GoalLeaf(Leaf):
@@ -39,28 +59,31 @@ class _GoalLeaf(Leaf):
         self.navigation = navigation
         self.mode = mode
         self._sent = False
+        self._goal_id: Any = None
 
-    def send(self) -> bool:
+    def send(self) -> Any:
+        """Send the goal; returns its id, or None when there is nothing to send."""
         raise NotImplementedError
 
     def initialise(self) -> None:
-        self._sent = self.send()
+        self._goal_id = self.send()
+        self._sent = self._goal_id is not None
+        self.write("result", None)
         if self._sent:
             trigger_mode(self.mode, "navigate")
 
     def update(self) -> py_trees.common.Status:
         if not self._sent:
             return Status.FAILURE
-        state = goal_state(self.navigation)
+        state, reason = goal_outcome(self.navigation, self._goal_id)
         self.write("status", state)
         if state in SUCCEEDED:
             self.write("result", "arrived")
             self.feedback_message = "arrived"
             return Status.SUCCESS
         if state in FAILED:
-            reason = getattr(self.navigation, "failure_reason", None) or "unreachable"
-            self.write("result", state)
-            write_failure(self, reason)
+            self.write("result", reason or state)
+            write_failure(self, REASON_PROMPTS.get(reason, "unreachable"), {"reason": reason})
             self.feedback_message = f"goal {state}: {reason}"
             return Status.FAILURE
         self.feedback_message = state
@@ -87,14 +110,13 @@ class Navigate(_GoalLeaf):
 
     PORTS = (InputPort("goal", "/target/goal", "the goal pose (Pose2D, map frame)"), *_GOAL_PORTS)
 
-    def send(self) -> bool:
+    def send(self) -> Any:
         goal = self.read("goal")
         if goal is None:
             write_failure(self, "unreachable")
             self.feedback_message = "no goal"
-            return False
-        self.navigation.send_goal(goal)
-        return True
+            return None
+        return self.navigation.send_goal(goal)
 
 
 def instruction_angle(instruction: Any, *, default_deg: float) -> float:
@@ -132,13 +154,12 @@ class TurnBy(_GoalLeaf):
         self.angle_deg = angle_deg
         self.default_deg = default_deg
 
-    def send(self) -> bool:
+    def send(self) -> Any:
         if math.isnan(self.angle_deg):
             angle = instruction_angle(self.read("instruction"), default_deg=self.default_deg)
         else:
             angle = math.radians(self.angle_deg)
-        self.navigation.turn_by(angle)
-        return True
+        return self.navigation.turn_by(angle)
 
 
 class MoveBy(_GoalLeaf):
@@ -158,15 +179,32 @@ class MoveBy(_GoalLeaf):
         self.distance = distance
         self.default_distance = default_distance
 
-    def send(self) -> bool:
+    def send(self) -> Any:
         if math.isnan(self.distance):
             distance = instruction_distance(
                 self.read("instruction"), default_m=self.default_distance
             )
         else:
             distance = self.distance
-        self.navigation.move_by(distance)
-        return True
+        return self.navigation.move_by(distance)
+
+
+class NavigationResultIs(Leaf):
+    """Condition: SUCCESS when the last goal ended for one of ``reasons`` (e.g. no_path)."""
+
+    KIND = "Condition"
+    PORTS = (InputPort("result", "/navigation/result", "arrived, or why the goal failed (str)"),)
+    PARAMS = (Param("reasons", str, "NavigationResult reasons separated by |, e.g. "
+                    "no_path|goal_unreachable"),)
+
+    def __init__(self, name: str, *, reasons: str, remap: dict[str, str] | None = None) -> None:
+        super().__init__(name=name, remap=remap)
+        self.reasons = {reason.strip() for reason in reasons.split("|")}
+
+    def update(self) -> py_trees.common.Status:
+        result = self.read("result")
+        self.feedback_message = f"result {result}"
+        return Status.SUCCESS if result in self.reasons else Status.FAILURE
 
 
 class Stop(Leaf):

@@ -2,9 +2,9 @@
 
 from __future__ import annotations
 
-from vgpn_bt.behaviours.command import IsAction, ParseCommand, PointingNeeded
+from vgpn_bt.behaviours.command import IsAction, ParseCommand, PointingNeeded, TranscriptIs
 from vgpn_bt.behaviours.interaction import BeginInteraction, EndInteraction, FailureIs, SetFailure
-from vgpn_bt.behaviours.motion import MoveBy, Navigate, Stop, TurnBy
+from vgpn_bt.behaviours.motion import MoveBy, Navigate, NavigationResultIs, Stop, TurnBy
 from vgpn_bt.behaviours.perception import CaptureFrame, EstimatePointing
 from vgpn_bt.behaviours.ports import Leaf
 from vgpn_bt.behaviours.registry import NodeRegistry, register_builtins
@@ -34,11 +34,13 @@ LEAVES: tuple[type[Leaf], ...] = (
     ListenForCommand,
     ParseCommand,
     IsAction,
+    TranscriptIs,
     PointingNeeded,
     CaptureFrame,
     EstimatePointing,
     DecideTarget,
     Navigate,
+    NavigationResultIs,
     TurnBy,
     MoveBy,
     Stop,

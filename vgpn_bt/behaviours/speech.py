@@ -11,6 +11,7 @@ import py_trees
 from vgpn_bt.behaviours.interaction import (
     FAILURE_FIELDS_KEY,
     FAILURE_KEY,
+    PROMPT_KEYS_KEY,
     PROMPTS_KEY,
     failure_ports,
     write_failure,
@@ -98,6 +99,7 @@ class Say(WorkerLeaf):
         InputPort("instruction", "/command/instruction", "the parsed Instruction (fills {object})"),
         InputPort("fields", FAILURE_FIELDS_KEY, "placeholder values from the failure (dict)"),
         OutputPort("prompts", PROMPTS_KEY, "prompts spoken in this interaction (list of str)"),
+        OutputPort("prompt_keys", PROMPT_KEYS_KEY, "their catalogue keys (list of str)"),
     )
     PARAMS = (Param("prompt", str, "prompt catalogue key, e.g. cant_see_you"),)
 
@@ -112,9 +114,10 @@ class Say(WorkerLeaf):
         return self.prompt
 
     def start(self) -> Callable[[threading.Event], Any]:
-        text = self._text(self.prompt_key())
-        spoken = list(self.read("prompts", []))
-        self.write("prompts", [*spoken, text])
+        key = self.prompt_key()
+        text = self._text(key)
+        self.write("prompts", [*self.read("prompts", []), text])
+        self.write("prompt_keys", [*self.read("prompt_keys", []), key])
         self.feedback_message = repr(text)
 
         def speak(cancel: threading.Event) -> str:

@@ -6,6 +6,7 @@ known pose (config or scenario) and dead-reckons from the Kobuki's odometry.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -30,3 +31,20 @@ class OdometryLocalization:
 
     def pose(self) -> Pose2D:
         return matrix_to_pose(self.T_map_base())
+
+
+class ServiceLocalization:
+    """The robot's map pose as the navigation service keeps it (one source of truth).
+
+    Args:
+        pose: returns the map pose (``NavigationService.pose``).
+    """
+
+    def __init__(self, pose: Callable[[], Pose2D]) -> None:
+        self._pose = pose
+
+    def pose(self) -> Pose2D:
+        return self._pose()
+
+    def T_map_base(self) -> np.ndarray:  # noqa: N802 - frame naming convention
+        return pose_to_matrix(self._pose())

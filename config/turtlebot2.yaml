@@ -1,0 +1,24 @@
+# A TurtleBot 2 (Kobuki base + Asus Xtion Pro Live) for `vgpn run config/turtlebot2.yaml`.
+# Relative paths are relative to this file. Units: m, rad, s (degrees only where the key says).
+base:
+  port: /dev/kobuki              # the udev rule's symlink (scripts/ ships it)
+  initial_pose: [0.0, 0.0, 0.0]  # where the robot starts on the map: x, y (m), theta (rad)
+camera:
+  uri: null                      # null: the first OpenNI2 device
+  mount:                         # the Xtion on a mast: 0.60 m high, pitched up 15 degrees
+    xyz: [0.0, 0.0, 0.60]
+    rpy_deg: [0.0, -15.0, 0.0]
+speech:
+  wake_phrase: hey robot
+  voice: en-us
+  microphone: null               # null: the default input device
+perception:
+  pose_model: openpose-mobilenet # `vgpn models fetch` first
+world:
+  semantic_map: ../vgpn_bt/sim/data/worlds/scene2.yaml  # replace with your home's map
+tree:
+  file: ../trees/vgpn.xml
+  tick_hz: 20
+navigation:
+  max_linear: 0.3                # m/s
+  max_angular: 1.0               # rad/s

@@ -1,0 +1,123 @@
+"""``vgpn sim SCENARIO.yaml`` and ``vgpn demo``: the simulator, end to end (DESIGN.md §5, §6)."""
+
+from __future__ import annotations
+
+import argparse
+import logging
+from pathlib import Path
+
+from vgpn_bt.cli import BadInput, CommandFailed, CommandResult, add_command
+
+logger = logging.getLogger(__name__)
+
+SCENARIOS = Path(__file__).resolve().parent.parent / "sim" / "data" / "scenarios"
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    sim = add_command(subparsers, "sim", handler=sim_command,
+                      help="run one scenario in the simulator with the real runtime and tree")
+    sim.add_argument("scenario", metavar="SCENARIO.yaml")
+    _common(sim, default_out=None)
+    demo = add_command(subparsers, "demo", handler=demo_command,
+                       help="run every bundled scenario in the simulator and print a table")
+    _common(demo, default_out="out/demo")
+    demo.add_argument("--only", nargs="+", metavar="NAME",
+                      help="run only these bundled scenarios (file names without .yaml)")
+
+
+def _common(parser: argparse.ArgumentParser, *, default_out: str | None) -> None:
+    parser.add_argument("--tree", metavar="FILE", help="tree file (default trees/vgpn.xml)")
+    parser.add_argument("--text", action="store_true",
+                        help="skip audio: the utterance goes straight to the parser")
+    parser.add_argument("--out", metavar="DIR", default=default_out,
+                        help="output folder for the log, JSON, WAVs and PNGs"
+                        + (f" (default {default_out})" if default_out else ""))
+    parser.add_argument("--estimator", default="oracle",
+                        help="pose backend: oracle (default) or openpose-mobilenet")
+    parser.add_argument("--rate", type=float, default=20.0, metavar="HZ", help="tick rate")
+
+
+def _run(path: Path, args: argparse.Namespace, out: Path | None) -> dict:
+    from vgpn_bt.behaviours.loader import TreeFileError
+    from vgpn_bt.config import DEFAULT_TREE
+    from vgpn_bt.runtime.simulation import run_scenario
+    from vgpn_bt.sim.scenario import ScenarioError
+    from vgpn_bt.world.occupancy import MapError
+    from vgpn_bt.world.semantic_map import SemanticMapError
+
+    try:
+        return run_scenario(path, tree=args.tree or DEFAULT_TREE, text=args.text, out_dir=out,
+                            estimator=args.estimator, rate_hz=args.rate)
+    except (ScenarioError, TreeFileError, MapError, SemanticMapError) as error:
+        raise BadInput(str(error)) from None
+    except ValueError as error:
+        raise BadInput(f"{path}: {error}") from None
+
+
+def _passed(result: dict) -> bool:
+    interactions = result["interactions"]
+    return bool(interactions) and all(i["expect_met"] is not False for i in interactions)
+
+
+def _fmt(value: object) -> str:
+    return "-" if value is None or value == "" else str(value)
+
+
+def table(rows: list[tuple[str, dict]]) -> str:
+    """The demo table: one line per interaction."""
+    header = ("scenario", "utterance", "transcript", "instruction", "pointing", "target",
+              "arrived", "prompts", "stt/pointing/other ms", "ok")
+    lines = [header]
+    for name, result in rows:
+        for item in result["interactions"]:
+            target = item["target"]
+            where = target["object"] or (
+                None if target["x"] is None else f"({target['x']:.2f}, {target['y']:.2f})"
+            )
+            timings = item["timings_ms"]
+            lines.append((
+                name, item["utterance"], _fmt(item["transcript"]), _fmt(item["canonical"]),
+                "yes" if item["pointing_used"] else "no", _fmt(where),
+                "yes" if item["arrived"] else "no", " / ".join(item["prompts"]) or "-",
+                f"{timings['stt']:.0f}/{timings['pointing']:.0f}/{timings['other']:.0f}",
+                {True: "PASS", False: "FAIL", None: "-"}[item["expect_met"]],
+            ))
+    widths = [max(len(str(row[i])) for row in lines) for i in range(len(header))]
+    return "\n".join(
+        "  ".join(str(cell).ljust(width) for cell, width in zip(row, widths, strict=True)).rstrip()
+        for row in lines
+    )
+
+
+def sim_command(args: argparse.Namespace) -> CommandResult:
+    path = Path(args.scenario)
+    if not path.is_file():
+        raise BadInput(f"{path}: no such scenario file")
+    result = _run(path, args, None if args.out is None else Path(args.out))
+    return CommandResult(payload=result, text=table([(path.stem, result)]), ok=_passed(result))
+
+
+def demo_command(args: argparse.Namespace) -> CommandResult:
+    paths = sorted(SCENARIOS.glob("*.yaml"))
+    if args.only:
+        known = {p.stem: p for p in paths}
+        missing = sorted(set(args.only) - set(known))
+        if missing:
+            raise BadInput(f"no bundled scenario {', '.join(missing)} (have: {', '.join(known)})")
+        paths = [known[name] for name in args.only]
+    if not paths:
+        raise CommandFailed(f"no bundled scenarios in {SCENARIOS}")
+    out = Path(args.out)
+    scenarios = []
+    rows = []
+    for path in paths:
+        logger.info("demo: %s", path.stem)
+        result = _run(path, args, out / path.stem)
+        passed = _passed(result)
+        scenarios.append({"scenario": path.stem, "passed": passed, **result})
+        rows.append((path.stem, result))
+    passed = sum(1 for s in scenarios if s["passed"])
+    failed = len(scenarios) - passed
+    text = table(rows) + f"\n\n{passed} passed, {failed} failed; plots in {out}/"
+    return CommandResult(payload={"scenarios": scenarios, "passed": passed, "failed": failed},
+                         text=text, ok=failed == 0)

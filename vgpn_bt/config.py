@@ -1,0 +1,149 @@
+"""The robot config (YAML): which devices, where the camera sits, which world and tree.
+
+Example (``config/turtlebot2.yaml``)::
+
+    base: {port: /dev/kobuki, initial_pose: [0.0, 0.0, 0.0]}
+    camera: {uri: null, mount: {xyz: [0.0, 0.0, 0.60], rpy_deg: [0.0, -15.0, 0.0]}}
+    speech: {wake_phrase: hey robot, wake_threshold: 1.0e-40, voice: en-us, microphone: null}
+    perception: {pose_model: openpose-mobilenet}
+    world: {semantic_map: ../maps/home.yaml}
+    tree: {file: ../trees/vgpn.xml, tick_hz: 20}
+    navigation: {max_linear: 0.3, max_angular: 1.0}
+
+Relative paths are relative to the config file. Every section and key is optional except
+``world.semantic_map``; unknown keys are errors (a typo must not silently fall back to a
+default on a robot).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+PACKAGE_ROOT = Path(__file__).resolve().parent.parent
+DEFAULT_TREE = PACKAGE_ROOT / "trees" / "vgpn.xml"
+
+
+class ConfigError(ValueError):
+    """A bad robot config; the message names the file and the field."""
+
+    def __init__(self, path: str | Path, field_name: str, problem: str) -> None:
+        self.path = str(path)
+        self.field = field_name
+        super().__init__(f"{path}: {field_name}: {problem}")
+
+
+@dataclass(frozen=True)
+class RobotConfig:
+    """A validated robot config (SI units)."""
+
+    path: Path
+    port: str = "/dev/kobuki"
+    initial_pose: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    camera_uri: str | None = None
+    T_base_camera: np.ndarray = field(default_factory=lambda: np.eye(4))
+    wake_phrase: str = "hey robot"
+    wake_threshold: float | None = None
+    voice: str = "en-us"
+    microphone: str | int | None = None
+    pose_model: str = "openpose-mobilenet"
+    semantic_map: Path | None = None
+    occupancy_map: Path | None = None
+    tree: Path = DEFAULT_TREE
+    tick_hz: float = 20.0
+    max_linear: float = 0.3
+    max_angular: float = 1.0
+
+
+_SCHEMA: dict[str, dict[str, type | tuple]] = {
+    "base": {"port": str, "initial_pose": list},
+    "camera": {"uri": (str, type(None)), "mount": (dict, list)},
+    "speech": {"wake_phrase": str, "wake_threshold": (float, int), "voice": str,
+               "microphone": (str, int, type(None))},
+    "perception": {"pose_model": str},
+    "world": {"semantic_map": str, "occupancy_map": (str, type(None))},
+    "tree": {"file": str, "tick_hz": (float, int)},
+    "navigation": {"max_linear": (float, int), "max_angular": (float, int)},
+}
+
+
+def load_config(path: str | Path) -> RobotConfig:
+    """Read and validate a robot config.
+
+    Raises:
+        ConfigError: unreadable file, bad YAML, unknown or ill-typed field, missing file.
+    """
+    from vgpn_bt.world.frames import FrameError, T_base_camera
+
+    path = Path(path)
+    try:
+        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
+    except OSError as error:
+        raise ConfigError(path, "-", f"cannot be read: {error.strerror}") from None
+    except yaml.YAMLError as error:
+        raise ConfigError(path, "-", f"not valid YAML: {error}") from None
+    if not isinstance(doc, dict):
+        raise ConfigError(path, "-", "the top level must be a mapping of sections")
+    values: dict[str, Any] = {}
+    for section, content in doc.items():
+        if section not in _SCHEMA:
+            raise ConfigError(path, str(section), f"unknown section (known: {', '.join(_SCHEMA)})")
+        if not isinstance(content, dict):
+            raise ConfigError(path, section, "must be a mapping")
+        for key, value in content.items():
+            name = f"{section}.{key}"
+            if key not in _SCHEMA[section]:
+                known = ", ".join(_SCHEMA[section])
+                raise ConfigError(path, name, f"unknown key (known: {known})")
+            expected = _SCHEMA[section][key]
+            if not isinstance(value, expected) or isinstance(value, bool):
+                raise ConfigError(path, name, f"has the wrong type ({type(value).__name__})")
+            values[name] = value
+
+    def resolve(name: str) -> Path | None:
+        value = values.get(name)
+        if value is None:
+            return None
+        resolved = (path.parent / value).resolve()
+        if not resolved.exists():
+            raise ConfigError(path, name, f"{value!r} does not exist ({resolved})")
+        return resolved
+
+    pose = values.get("base.initial_pose", [0.0, 0.0, 0.0])
+    if len(pose) != 3 or not all(isinstance(v, int | float) for v in pose):
+        raise ConfigError(path, "base.initial_pose", "must be [x, y, theta] (m, m, rad)")
+    try:
+        mount = T_base_camera(values.get("camera.mount"))
+    except FrameError as error:
+        raise ConfigError(path, "camera.mount", str(error)) from None
+    semantic_map = resolve("world.semantic_map")
+    if semantic_map is None:
+        raise ConfigError(path, "world.semantic_map", "is required")
+    tick_hz = float(values.get("tree.tick_hz", 20.0))
+    if not 0.5 <= tick_hz <= 200.0:
+        raise ConfigError(path, "tree.tick_hz", f"{tick_hz} is outside 0.5..200 Hz")
+    for name in ("navigation.max_linear", "navigation.max_angular"):
+        if name in values and values[name] <= 0:
+            raise ConfigError(path, name, "must be positive")
+    return RobotConfig(
+        path=path,
+        port=values.get("base.port", "/dev/kobuki"),
+        initial_pose=tuple(float(v) for v in pose),
+        camera_uri=values.get("camera.uri"),
+        T_base_camera=mount,
+        wake_phrase=values.get("speech.wake_phrase", "hey robot"),
+        wake_threshold=values.get("speech.wake_threshold"),
+        voice=values.get("speech.voice", "en-us"),
+        microphone=values.get("speech.microphone"),
+        pose_model=values.get("perception.pose_model", "openpose-mobilenet"),
+        semantic_map=semantic_map,
+        occupancy_map=resolve("world.occupancy_map"),
+        tree=resolve("tree.file") or DEFAULT_TREE,
+        tick_hz=tick_hz,
+        max_linear=float(values.get("navigation.max_linear", 0.3)),
+        max_angular=float(values.get("navigation.max_angular", 1.0)),
+    )
