@@ -162,9 +162,13 @@ class SimPerson:
     def _head_centre(self) -> np.ndarray:
         return self._body_point(0.0, 0.0, _EYE_HEIGHT)
 
-    def pointing_direction(self) -> np.ndarray | None:
-        """The unit eye→wrist direction of the pointing arm (error included), or None."""
-        pose = self._pose
+    def pointing_direction(self, pose: PointingPose | None = None) -> np.ndarray | None:
+        """The unit eye→wrist direction of the pointing arm (error included), or None.
+
+        Args:
+            pose: the pointing pose to use (default the current one).
+        """
+        pose = self._pose if pose is None else pose
         if pose.target is None:
             return None
         eye = self.eye(pose.arm)
@@ -183,20 +187,23 @@ class SimPerson:
     def floor_point(self) -> tuple[float, float] | None:
         """Where the (deflected) eye→wrist ray meets the floor, or None (not pointing, or the
         error lifts the ray above the horizon)."""
-        direction = self.pointing_direction()
+        pose = self._pose
+        direction = self.pointing_direction(pose)
         if direction is None or direction[2] >= -1e-9:
             return None
-        eye = self.eye(self._pose.arm)
+        eye = self.eye(pose.arm)
         t = -eye[2] / direction[2]
         return float(eye[0] + t * direction[0]), float(eye[1] + t * direction[1])
 
-    def _arm_joints(self, side: str) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-        """(shoulder, elbow, wrist) of one arm in its current pose."""
+    def _arm_joints(
+        self, side: str, pose: PointingPose
+    ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """(shoulder, elbow, wrist) of one arm in a pointing pose."""
         h = self.height
         shoulder = self.shoulder(side)
         upper, fore = _UPPER_ARM * h, _FOREARM * h
         reach = upper + fore
-        direction = self.pointing_direction() if self._pose.arm == side else None
+        direction = self.pointing_direction(pose) if pose.arm == side else None
         if direction is None:
             # Hanging, slightly away from the body and the elbow a little behind.
             out, down = self._side(side) * self.left, np.array([0.0, 0.0, -1.0])
@@ -214,11 +221,15 @@ class SimPerson:
         return shoulder, elbow, wrist
 
     def joints_map(self) -> dict[str, np.ndarray]:
-        """The COCO-18 joints in the map frame (3,) each, in ``COCO18`` order."""
+        """The COCO-18 joints in the map frame (3,) each, in ``COCO18`` order.
+
+        One consistent pose even while another thread calls :meth:`point_at`.
+        """
+        pose = self._pose
         head = self._head_centre()
         h, f, lft = self.height, self.forward, self.left
-        rs, re, rw = self._arm_joints("right")
-        ls, le, lw = self._arm_joints("left")
+        rs, re, rw = self._arm_joints("right", pose)
+        ls, le, lw = self._arm_joints("left", pose)
         joints = {
             "nose": head + h * (0.062 * f - 0.018 * np.array([0, 0, 1.0])),
             "neck": (rs + ls) / 2.0,
