@@ -13,6 +13,17 @@ from lark.exceptions import UnexpectedInput
 from lark.lexer import Lexer
 
 from vgpn_bt.language.errors import NotUnderstood
+from vgpn_bt.language.lexicon import (
+    ATTRIBUTE,
+    DET,
+    LINEAR,
+    NUMBER,
+    OBJECT,
+    PLACE,
+    ROTATION,
+    UNIT,
+    VERB,
+)
 from vgpn_bt.language.slots import Frame
 from vgpn_bt.language.words import CommandWords, spoken
 
@@ -38,18 +49,18 @@ stop: VERB
 
 # Shape-string key -> grammar terminal; words with no key are WORD.
 _TERMINALS = {
-    "V": "VERB",
+    VERB: "VERB",
+    DET: "DET",
+    PLACE: "PLACE",
+    LINEAR: "LIN",
+    ROTATION: "ROT",
+    NUMBER: "NUM",
+    UNIT: "UNIT",
+    OBJECT: "OBJ",
+    ATTRIBUTE: "ATTR",
     "to": "TO",
     "by": "BY",
     "over": "OVER",
-    "det": "DET",
-    "place": "PLACE",
-    "lin": "LIN",
-    "rot": "ROT",
-    "num": "NUM",
-    "unit": "UNIT",
-    "obj": "OBJ",
-    "attr": "ATTR",
 }
 _RULE_ACTIONS = {
     "goto_object": "goto",
@@ -110,7 +121,7 @@ class CommandGrammar:
         return frame
 
     def _undirected_action(self, frame: Frame) -> str:
-        """"turn 90 degrees", "move 2 meters": read as the action the verb or unit implies, so
+        """ "turn 90 degrees", "move 2 meters": read as the action the verb or unit implies, so
         that the slot check can say which way is missing."""
         lexicon = self._words.lexicon
         actions = lexicon.verbs.get(frame.verb or "", frozenset())

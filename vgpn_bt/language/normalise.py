@@ -71,6 +71,7 @@ class Normaliser:
         """
         if not isinstance(text, str):
             raise NotUnderstood(f"expected text, got {type(text).__name__}")
+        text = text.strip()
         if len(text) > MAX_CHARACTERS:
             raise NotUnderstood(
                 f"too long for a command: {len(text)} characters (limit {MAX_CHARACTERS})"

@@ -7,10 +7,12 @@ The two paths and how their answers combine:
 * **grammar path** — the lark grammar reads the same words with no model.
 
 Both frames go through the same slot check (:func:`build_instruction`). If both give an
-instruction, they must agree, or the command is refused. If one path has no reading (no template
-for the shape, or a sentence outside the grammar), the other's answer stands. If neither gives a
-complete instruction, the command is refused with the most specific reason either found — never
-a guess: a robot must not move on a command it did not understand.
+instruction, they must agree, or the command is refused ("two readings"). If one path reads the
+sentence but its slot check fails (an unknown object, a verb that cannot do the action), that is
+the answer, whatever the other path says. If one path has no reading at all (no template for the
+shape, or a sentence outside the grammar), the other's answer stands. If neither gives a complete
+instruction, the command is refused with the most specific reason either found — never a guess:
+a robot must not move on a command it did not understand.
 """
 
 from __future__ import annotations

@@ -72,3 +72,21 @@ def test_bad_vocabulary_file(tmp_path, content, message):
     with pytest.raises(VocabularyError) as error:
         Vocabulary.load(path)
     assert str(path) in str(error.value) and message in str(error.value)
+
+
+def test_vocabulary_of_a_semantic_map(tmp_path):
+    from vgpn_bt.world.semantic_map import load_semantic_map
+
+    world = tmp_path / "room.yaml"
+    world.write_text(
+        "objects:\n"
+        "  - {id: fridge_1, category: fridge, attributes: [white], position: [1, 2],"
+        " size: [0.7, 0.7, 1.8]}\n"
+        "  - {id: chair_1, category: chair, attributes: [black], position: [3, 1],"
+        " size: [0.5, 0.5, 0.9]}\n",
+        encoding="utf-8",
+    )
+    room = CommandParser(vocabulary=load_semantic_map(world).vocabulary())
+    assert room.parse("go to that white fridge").canonical == "goto(fridge, white, that)"
+    assert room.parse("go to the black chair").canonical == "goto(chair, black)"
+    assert room.parse("go to the sofa").unknown_word == "sofa"
