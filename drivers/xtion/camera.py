@@ -144,6 +144,7 @@ class _Session:
     is_file: bool
     frame_counts: tuple[int, int] | None
     listener: Any = None
+    started_at: float = field(default_factory=time.monotonic)
     last_index: dict[str, int] = field(default_factory=lambda: {"depth": 0, "color": 0})
 
 
@@ -690,10 +691,15 @@ class OpenNI2Camera:
             return
         if session.listener is not None:
             session.listener.unregister()
-        # Drivers deliver frames from their own threads and race stream destruction: the
-        # DummyDevice's frame thread and the file player's thread both segfaulted here when a
-        # stream was destroyed right after stop(). Park the player (manual speed: it waits for
-        # a read that never comes), stop, then give the thread a frame period to finish.
+        # Drivers deliver frames from their own threads and race stream teardown (segfaults
+        # seen here): the DummyDevice's when streams stop within its first frame period, or are
+        # destroyed right after stop(); the file player's when a stream is destroyed while it
+        # delivers. So: let a just-started device settle, park the player (at manual speed it
+        # waits for a read that never comes), stop, and give the threads a frame period.
+        period = 1.0 / session.depth_mode.fps
+        settle = session.started_at + max(3 * period, 0.15) - time.monotonic()
+        if settle > 0 and not session.is_file:
+            time.sleep(settle)
         if session.is_file:
             try:
                 session.device.playback.speed = PLAYBACK_MANUAL
@@ -704,7 +710,7 @@ class OpenNI2Camera:
                 stream.stop()
             except Exception as error:  # a vanished device may refuse
                 logger.debug("stream stop: %s", error)
-        time.sleep(max(2.0 / session.depth_mode.fps, 0.1))
+        time.sleep(max(2 * period, 0.1))
         for handle in (session.depth, session.color, session.device):
             try:
                 handle.close()

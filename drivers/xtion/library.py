@@ -8,6 +8,7 @@ x86_64.
 
 from __future__ import annotations
 
+import atexit
 import logging
 import os
 import shutil
@@ -102,5 +103,10 @@ def load_openni2() -> ModuleType:
                 f"{directory / LIBRARY_NAME} exists but OpenNI2 failed to initialise: {error}; "
                 f"reinstall {DEBIAN_PACKAGE} and libopenni2-0"
             ) from error
+        # The bindings register unload() at exit: it destroys every handle still open at once,
+        # then calls oniShutdown(), and with a driver thread still delivering (a camera left
+        # open) that segfaults (seen here with the Dummy device). Cameras close themselves
+        # safely (OpenNI2Camera.close); the process exit releases whatever is left.
+        atexit.unregister(openni2.unload)
         logger.debug("OpenNI2 %s loaded from %s", openni2.get_version(), directory)
         return openni2
