@@ -1,0 +1,84 @@
+"""The bundled scenarios reach their expected outcome through the real understanding, pointing
+and decision code (no runtime, no tree): the data is staged right for the demo."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import pytest
+
+from vgpn_bt.decision import decide_target, pointing_needed
+from vgpn_bt.language.parser import CommandParser
+from vgpn_bt.navigation.costmap import Costmap
+from vgpn_bt.perception.estimator import OracleEstimator
+from vgpn_bt.pointing import estimate_pointing
+from vgpn_bt.pointing.errors import PointingFailure
+from vgpn_bt.sim.scenario import load_scenario
+from vgpn_bt.sim.world import SimWorld
+from vgpn_bt.world.frames import Pose2D
+
+SCENARIOS = sorted(
+    (Path(__file__).resolve().parents[3] / "vgpn_bt" / "sim" / "data" / "scenarios").glob("*.yaml")
+)
+_PARSERS: dict[Path, CommandParser] = {}
+
+
+def outcome(world: SimWorld, say: str) -> dict:
+    """What the robot would conclude: canonical, prompt key, target object / point."""
+    parser = _PARSERS.setdefault(
+        world.scenario.world, CommandParser(vocabulary=world.semantic_map.vocabulary())
+    )
+    parsed = parser.parse(say)
+    if not parsed.ok:
+        unknown = "unknown object" in (parsed.error or "")
+        return {"canonical": None, "prompt": "no_such_object" if unknown else "not_understood"}
+    result = {"canonical": parsed.canonical}
+    instruction = parsed.instruction
+    if instruction.action != "goto":
+        return result
+    pointing = {}
+    if pointing_needed(instruction, world.semantic_map):
+        frame = world.camera.grab()
+        people = OracleEstimator(world.camera.true_people).estimate(frame.rgb)
+        try:
+            found = estimate_pointing(people, frame, world.camera.last_T_map_camera)
+        except PointingFailure as failure:
+            return {**result, "prompt": failure.prompt}
+        pointing = {"floor_point": found.floor_point, "ray_origin": found.ray_origin,
+                    "ray_direction": found.ray_direction}
+    target = decide_target(
+        instruction,
+        world.semantic_map,
+        costmap=Costmap.from_occupancy(world.occupancy),
+        robot_pose=Pose2D(*world.scenario.robot_pose),
+        **pointing,
+    )
+    return {**result, "object": target.object_id, "point": (target.x, target.y)}
+
+
+@pytest.mark.parametrize("path", SCENARIOS, ids=lambda p: p.stem)
+def test_each_bundled_scenario_meets_its_expectation(path):
+    scenario = load_scenario(path)
+    world = SimWorld.from_scenario(scenario, start=False)
+    for turn in scenario.turns:
+        world.begin_turn(turn)
+        seen = outcome(world, turn.say)
+        expect = turn.expect
+        if expect.canonical is not None:
+            assert seen["canonical"] == expect.canonical
+        if expect.prompt is not None:
+            assert seen.get("prompt") == expect.prompt
+        if expect.object is not None:
+            assert seen.get("object") == expect.object
+        if expect.point is not None:
+            assert math.dist(seen["point"], expect.point) <= expect.tolerance_m
+
+
+def test_expected_prompts_are_in_the_catalogue():
+    prompts = pytest.importorskip("vgpn_bt.speech.prompts")
+    catalogue = prompts.PromptCatalogue.load()
+    for path in SCENARIOS:
+        for turn in load_scenario(path).turns:
+            if turn.expect.prompt is not None:
+                assert catalogue.text(turn.expect.prompt, object="giraffe")
