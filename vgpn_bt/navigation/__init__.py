@@ -1,1 +1,67 @@
 """Navigation on a pre-built map: costmap, planners, controller, goal lifecycle, safety."""
+
+from vgpn_bt.navigation.checkers import GoalChecker, ProgressChecker
+from vgpn_bt.navigation.controller import (
+    CollisionAhead,
+    ControllerConfig,
+    RegulatedPurePursuit,
+    VelocityCommand,
+)
+from vgpn_bt.navigation.costmap import (
+    INSCRIBED,
+    KOBUKI_RADIUS_M,
+    LETHAL,
+    NO_INFORMATION,
+    Costmap,
+    InflationConfig,
+)
+from vgpn_bt.navigation.lifecycle import GoalLifecycle
+from vgpn_bt.navigation.motions import MotionConfig, MotionFailed, MoveBy, RecoveryConfig, TurnBy
+from vgpn_bt.navigation.planner import (
+    PLANNERS,
+    GlobalPlanner,
+    GoalUnreachable,
+    Plan,
+    PlannerConfig,
+    PlanningError,
+    StartBlocked,
+    create_planner,
+    register_planner,
+)
+from vgpn_bt.navigation.safety import SafetyMonitor, SafetyTrip
+from vgpn_bt.navigation.service import NavigationConfig, NavigationResult, NavigationService
+
+__all__ = [
+    "INSCRIBED",
+    "KOBUKI_RADIUS_M",
+    "LETHAL",
+    "NO_INFORMATION",
+    "PLANNERS",
+    "CollisionAhead",
+    "ControllerConfig",
+    "Costmap",
+    "GlobalPlanner",
+    "GoalChecker",
+    "GoalLifecycle",
+    "GoalUnreachable",
+    "InflationConfig",
+    "MotionConfig",
+    "MotionFailed",
+    "MoveBy",
+    "NavigationConfig",
+    "NavigationResult",
+    "NavigationService",
+    "Plan",
+    "PlannerConfig",
+    "PlanningError",
+    "ProgressChecker",
+    "RecoveryConfig",
+    "RegulatedPurePursuit",
+    "SafetyMonitor",
+    "SafetyTrip",
+    "StartBlocked",
+    "TurnBy",
+    "VelocityCommand",
+    "create_planner",
+    "register_planner",
+]

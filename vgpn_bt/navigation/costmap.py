@@ -75,11 +75,19 @@ class Costmap:
     """
 
     def __init__(
-        self, *, occupancy: OccupancyMap, costs: np.ndarray, config: InflationConfig
+        self,
+        *,
+        occupancy: OccupancyMap,
+        costs: np.ndarray,
+        config: InflationConfig,
+        clearance: np.ndarray | None = None,
     ) -> None:
         self.occupancy = occupancy
         self.costs = costs
         self.config = config
+        self.clearance = (
+            np.full(costs.shape, np.inf, dtype=np.float32) if clearance is None else clearance
+        )
         self._components: np.ndarray | None = None
 
     @classmethod
@@ -103,11 +111,13 @@ class Costmap:
         if config.track_unknown_space:
             costs[unknown] = NO_INFORMATION
         costs[lethal] = LETHAL
+        clearance = np.full(grid.shape, np.inf, dtype=np.float32)
         if lethal.any():
             # Distance (cells) from every cell centre to the nearest lethal cell centre.
             distance_cells = cv2.distanceTransform(
                 np.where(lethal, 0, 255).astype(np.uint8), cv2.DIST_L2, cv2.DIST_MASK_PRECISE
             )
+            clearance = (distance_cells * occupancy.resolution).astype(np.float32)
             inflated = inflation_cost(
                 distance_cells.astype(np.float64) * occupancy.resolution, config=config
             )
@@ -119,7 +129,7 @@ class Costmap:
             known = ~is_unknown
             costs = np.where(known, np.maximum(costs, inflated), costs)
             costs = np.where(overwrite_unknown, inflated, costs).astype(np.uint8)
-        return cls(occupancy=occupancy, costs=costs, config=config)
+        return cls(occupancy=occupancy, costs=costs, config=config, clearance=clearance)
 
     # Geometry, shared with the occupancy map.
     @property
@@ -156,6 +166,11 @@ class Costmap:
         out = np.full(rows.shape, NO_INFORMATION, dtype=np.int32)
         out[inside] = self.costs[rows[inside], cols[inside]]
         return out
+
+    def clearance_at(self, x: float, y: float) -> float:
+        """Distance (m) from the cell under (x, y) to the nearest lethal cell; 0 off the map."""
+        row, col = self.world_to_cell(x, y)
+        return float(self.clearance[row, col]) if self.in_bounds(row, col) else 0.0
 
     def traversable_mask(self, *, allow_unknown: bool = True) -> np.ndarray:
         """Cells the robot's centre may occupy: cost < INSCRIBED (and unknown if allowed)."""

@@ -15,6 +15,7 @@ import math
 import time
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from functools import cached_property
 
 import numpy as np
 
@@ -50,12 +51,16 @@ class PlannerConfig:
         cost_factor: weight of a cell's cost relative to the neutral step cost.
         start_escape_radius: how far (m) a start inside inflation may travel through
             non-lethal inflated cells to get out.
+        shortcut: pull the grid path taut between its corners where the straight line is no
+            costlier than the stretch it replaces (8-connected A* with Chebyshev steps
+            wanders in open space at no cost; this takes the wander out).
     """
 
     tolerance: float = 0.5
     allow_unknown: bool = True
     cost_factor: float = 3.0
     start_escape_radius: float = 0.3
+    shortcut: bool = True
 
 
 @dataclass(frozen=True)
@@ -63,25 +68,32 @@ class Plan:
     """A planned path.
 
     Args:
-        poses: the path in map metres, start to goal, each with the heading of its segment.
+        xy: (N, 2) waypoints in map metres, start to goal, about one cell apart.
         goal: the goal actually planned to (after the tolerance search).
         requested_goal: the goal as asked.
-        cells: (N, 2) (row, col) cells of the raw path.
+        cells: (M, 2) (row, col) cells of the raw grid path.
         planner: the planner's registered name.
-        planning_time_s: wall time of the search.
+        planning_time_s: wall time of the whole plan() call.
     """
 
-    poses: tuple[Pose2D, ...]
+    xy: np.ndarray = field(repr=False)
     goal: Pose2D
     requested_goal: Pose2D
     cells: np.ndarray = field(repr=False)
     planner: str = ""
     planning_time_s: float = 0.0
 
-    @property
-    def xy(self) -> np.ndarray:
-        """(N, 2) positions."""
-        return np.array([(p.x, p.y) for p in self.poses])
+    @cached_property
+    def poses(self) -> tuple[Pose2D, ...]:
+        """The waypoints as poses, each with its segment's heading; the last is the goal."""
+        xy = self.xy
+        headings = np.arctan2(np.diff(xy[:, 1]), np.diff(xy[:, 0]))
+        poses = [
+            Pose2D(float(x), float(y), float(h))
+            for (x, y), h in zip(xy[:-1], headings, strict=True)
+        ]
+        poses.append(self.goal)
+        return tuple(poses)
 
     @property
     def length(self) -> float:
@@ -175,17 +187,24 @@ class GlobalPlanner:
             self._open_escape(costmap, weights, start)
         goal_cell = self._goal_cell(costmap, weights, start, goal)
         cells = self.search(weights, start_cell, goal_cell)
+        if cells is not None:
+            cells = np.asarray(cells)
         if cells is None:
             raise GoalUnreachable(
                 f"no path from ({start.x:.2f}, {start.y:.2f}) to ({goal.x:.2f}, {goal.y:.2f})"
             )
-        elapsed = time.perf_counter() - begin
         gx, gy = costmap.cell_to_world(*goal_cell)
         moved = math.hypot(gx - goal.x, gy - goal.y) > costmap.resolution
         planned_goal = Pose2D(gx, gy, goal.theta) if moved else goal
-        poses = self._poses(costmap, np.asarray(cells), start, planned_goal)
+        xy = costmap.occupancy.cells_to_world(cells[:, 0], cells[:, 1])
+        xy[0] = (start.x, start.y)
+        xy[-1] = (planned_goal.x, planned_goal.y)
+        if self.config.shortcut and len(xy) > 2:
+            xy = self._shortcut(costmap, xy, cells)
+        xy = self._resample(xy, spacing=costmap.resolution)
+        elapsed = time.perf_counter() - begin
         return Plan(
-            poses=poses,
+            xy=xy,
             goal=planned_goal,
             requested_goal=goal,
             cells=np.asarray(cells),
@@ -239,21 +258,52 @@ class GlobalPlanner:
         return costmap.component_at(*near) if near is not None else 0
 
     @staticmethod
-    def _poses(
-        costmap: Costmap, cells: np.ndarray, start: Pose2D, goal: Pose2D
-    ) -> tuple[Pose2D, ...]:
-        xy = costmap.occupancy.cells_to_world(cells[:, 0], cells[:, 1])
-        xy[0] = (start.x, start.y)
-        xy[-1] = (goal.x, goal.y)
-        if len(xy) == 1:
-            return (Pose2D(start.x, start.y, start.theta), goal)
-        headings = np.arctan2(np.diff(xy[:, 1]), np.diff(xy[:, 0]))
-        poses = [
-            Pose2D(float(x), float(y), float(h))
-            for (x, y), h in zip(xy[:-1], headings, strict=True)
-        ]
-        poses.append(goal)
-        return tuple(poses)
+    def _shortcut(costmap: Costmap, xy: np.ndarray, cells: np.ndarray) -> np.ndarray:
+        """String-pull the path through its corners (see ``PlannerConfig.shortcut``)."""
+        steps = np.diff(cells, axis=0)
+        turns = np.nonzero(np.any(steps[1:] != steps[:-1], axis=1))[0] + 1
+        corners = np.concatenate(([0], turns, [len(xy) - 1]))
+        path_costs = costmap.costs[cells[:, 0], cells[:, 1]].astype(np.int32)
+        path_costs[path_costs == NO_INFORMATION] = INSCRIBED - 1
+        kept = [0]
+        i = 0
+        while i < len(corners) - 1:
+            j = i + 1
+            # Extend the straight line over as many corners as it stays no costlier.
+            while j + 1 < len(corners) and GlobalPlanner._line_ok(
+                costmap,
+                cells[corners[i]],
+                cells[corners[j + 1]],
+                int(path_costs[corners[i] : corners[j + 1] + 1].max()),
+            ):
+                j += 1
+            kept.append(j)
+            i = j
+        return xy[corners[kept]]
+
+    @staticmethod
+    def _line_ok(costmap: Costmap, a: np.ndarray, b: np.ndarray, limit: int) -> bool:
+        """The straight line a-b (cells) stays below INSCRIBED and at most ``limit``."""
+        samples = int(2 * max(abs(b[0] - a[0]), abs(b[1] - a[1]))) + 2
+        t = np.linspace(0.0, 1.0, samples)
+        rows = np.rint(a[0] + t * (b[0] - a[0])).astype(np.intp)
+        cols = np.rint(a[1] + t * (b[1] - a[1])).astype(np.intp)
+        costs = costmap.costs[rows, cols].astype(np.int32)
+        costs[costs == NO_INFORMATION] = INSCRIBED - 1
+        peak = int(costs.max())
+        return peak <= limit and peak < INSCRIBED
+
+    @staticmethod
+    def _resample(xy: np.ndarray, *, spacing: float) -> np.ndarray:
+        """Points along the polyline about ``spacing`` apart, keeping every vertex."""
+        if len(xy) < 2:
+            return xy
+        pieces = [xy[:1]]
+        for a, b in zip(xy[:-1], xy[1:], strict=True):
+            count = max(int(math.ceil(float(np.hypot(*(b - a))) / spacing)), 1)
+            t = (np.arange(1, count + 1) / count)[:, None]
+            pieces.append(a + t * (b - a))
+        return np.concatenate(pieces)
 
 
 @register_planner("pyastar2d")

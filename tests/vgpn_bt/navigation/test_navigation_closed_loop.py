@@ -1,0 +1,166 @@
+"""Closed loop: the navigation service driving the real Kobuki driver against the fake firmware
+through a pseudo-terminal, on odometry. The fake's true pose is the ground truth."""
+
+import math
+import time
+
+import numpy as np
+import pytest
+
+from vgpn_bt.navigation.service import NavigationService
+from vgpn_bt.world.frames import Pose2D
+from vgpn_bt.world.occupancy import OccupancyMap
+
+from .conftest import RES
+
+
+def true_pose(fake) -> Pose2D:
+    return Pose2D(*fake.true_pose)
+
+
+@pytest.mark.timeout(90)
+def test_reaches_a_goal_around_the_wall(room, base_factory, tmp_path):
+    costmap, world = room
+    start = Pose2D(1.9, 2.4, 0.0)
+    fake, driver = base_factory(start, world)
+    goal = Pose2D(3.1, 2.4, -math.pi / 2)
+    with NavigationService(driver, costmap, initial_pose=start, plot_dir=tmp_path) as nav:
+        goal_id = nav.send_goal(goal)
+        assert nav.wait(timeout=75) == "succeeded"
+        result = nav.result_of(goal_id)
+    truth = true_pose(fake)
+    assert truth.distance_to(goal) <= 0.1
+    assert abs(math.remainder(truth.theta - goal.theta, 2 * math.pi)) <= 0.15
+    assert result.reason == "arrived"
+    assert result.recoveries == []
+    # It went around the wall (over y = 3 m) and never hit anything.
+    trace = np.array(result.trace)
+    assert trace[:, 1].max() > 3.0
+    assert fake.collision.contacts == 0
+    assert result.plot is not None and result.plot.stat().st_size > 10_000
+    assert not fake.moving
+
+
+@pytest.mark.timeout(90)
+def test_bumper_hit_stops_backs_off_and_recovers(room, base_factory):
+    costmap, world = room
+    # A pole the map does not know about, right on the straight path.
+    grid = world.grid.copy()
+    r, c = world.world_to_cell(2.0, 4.0)
+    grid[r - 2 : r + 2, c - 2 : c + 2] = 100
+    true_world = OccupancyMap.from_grid(grid, resolution=RES)
+    start = Pose2D(1.4, 4.0, 0.0)
+    fake, driver = base_factory(start, true_world)
+    goal = Pose2D(2.7, 4.0, 0.0)
+    fake.log_commands = True
+    with NavigationService(driver, costmap, initial_pose=start) as nav:
+        goal_id = nav.send_goal(goal)
+        state = nav.wait(timeout=80)
+        result = nav.result_of(goal_id)
+        trips = list(nav.safety.trips)
+    assert trips and trips[0].kind == "bumper"
+    assert result.trips and result.trips[0].kind == "bumper"
+    # A stop reaches the base at once (the driver re-sends its old target once with the
+    # frame that carries the bump, before it emits the event), then the safety controller
+    # reverses.
+    bump_time = trips[0].stamp
+    after = [(arrival, cmd) for arrival, cmd in fake.command_log if arrival >= bump_time]
+    first_stop = next(k for k, (_, cmd) in enumerate(after) if cmd.speed == 0)
+    assert first_stop <= 1
+    assert after[first_stop][0] - bump_time < 0.05
+    assert any(cmd.speed < 0 for _, cmd in after[first_stop : first_stop + 20])
+    # A recovery ran, then a replan went around what the bumper found.
+    assert result.recoveries[0] == "back_up"
+    assert len(result.plans) >= 2
+    assert state == "succeeded", result.to_json()
+    assert true_pose(fake).distance_to(goal) <= 0.1
+
+
+@pytest.mark.timeout(60)
+def test_turn_by_and_move_by_on_odometry(room, base_factory):
+    costmap, world = room
+    start = Pose2D(1.0, 1.0, 0.0)
+    fake, driver = base_factory(start, world)
+    with NavigationService(driver, costmap, initial_pose=start) as nav:
+        nav.turn_by(math.pi / 2)
+        assert nav.wait(timeout=20) == "succeeded"
+        assert true_pose(fake).theta == pytest.approx(math.pi / 2, abs=0.04)
+        nav.move_by(0.6)
+        assert nav.wait(timeout=20) == "succeeded"
+        truth = true_pose(fake)
+        assert truth.y == pytest.approx(1.6, abs=0.03)
+        assert truth.x == pytest.approx(1.0, abs=0.03)
+        nav.move_by(-0.3)
+        assert nav.wait(timeout=20) == "succeeded"
+        assert true_pose(fake).y == pytest.approx(1.3, abs=0.03)
+        # A full turn and a bit: the heading is integrated, not compared wrapped.
+        nav.turn_by(-2 * math.pi - math.pi / 2)
+        assert nav.wait(timeout=30) == "succeeded"
+        assert abs(math.remainder(true_pose(fake).theta, 2 * math.pi)) < 0.05
+
+
+@pytest.mark.timeout(60)
+def test_move_into_a_wall_is_refused(room, base_factory):
+    costmap, world = room
+    start = Pose2D(2.0, 1.0, 0.0)  # 0.5 m in front of the middle wall
+    fake, driver = base_factory(start, world)
+    with NavigationService(driver, costmap, initial_pose=start) as nav:
+        goal_id = nav.move_by(1.0)
+        assert nav.wait(timeout=10) == "aborted"
+        assert nav.result_of(goal_id).reason == "collision_ahead"
+    assert true_pose(fake).distance_to(start) < 0.01
+    assert fake.collision.contacts == 0
+
+
+@pytest.mark.timeout(60)
+def test_cancel_and_preempt_stop_the_base(room, base_factory):
+    costmap, world = room
+    start = Pose2D(1.0, 1.0, 0.0)
+    fake, driver = base_factory(start, world)
+    with NavigationService(driver, costmap, initial_pose=start) as nav:
+        first = nav.send_goal(Pose2D(1.0, 4.0, 0.0))
+        time.sleep(1.5)
+        assert nav.status == "following"
+        second = nav.send_goal(Pose2D(1.5, 1.0, 0.0))
+        assert nav.result_of(first).status == "canceled"
+        assert nav.result_of(first).reason == "preempted"
+        time.sleep(0.5)
+        assert nav.cancel()
+        assert nav.status == "canceled"
+        assert nav.result_of(second).reason == "canceled"
+        assert not nav.cancel()
+        time.sleep(0.2)
+        assert fake.commanded == (0, 0)
+
+
+@pytest.mark.timeout(60)
+def test_wheel_drop_aborts_and_holds_the_base(room, base_factory):
+    costmap, world = room
+    start = Pose2D(1.0, 1.0, 0.0)
+    fake, driver = base_factory(start, world)
+    with NavigationService(driver, costmap, initial_pose=start) as nav:
+        goal_id = nav.send_goal(Pose2D(1.0, 4.0, 0.0))
+        time.sleep(1.0)
+        fake.set_wheel_drop(0x02)
+        assert nav.wait(timeout=10) == "aborted"
+        assert nav.result_of(goal_id).reason == "wheel_drop"
+        assert nav.safety.wheel_dropped
+        time.sleep(0.3)
+        assert fake.commanded == (0, 0)
+        # While the wheel is down, nothing the navigation sends reaches the base.
+        assert not nav.safety.set_velocity(0.2, 0.0)
+        fake.set_wheel_drop(0)
+        time.sleep(1.0)
+        assert not nav.safety.active
+
+
+@pytest.mark.timeout(60)
+def test_unreachable_goal_aborts_without_moving(room, base_factory):
+    costmap, world = room
+    start = Pose2D(1.0, 1.0, 0.0)
+    fake, driver = base_factory(start, world)
+    with NavigationService(driver, costmap, initial_pose=start) as nav:
+        goal_id = nav.send_goal(Pose2D(7.0, 7.0, 0.0))  # off the map
+        assert nav.wait(timeout=10) == "aborted"
+        assert nav.result_of(goal_id).reason == "goal_unreachable"
+    assert true_pose(fake).distance_to(start) < 0.01

@@ -1,0 +1,70 @@
+"""The navigation goal lifecycle, a ``transitions`` machine beside the tree.
+
+::
+
+    idle ──start_goal──▶ planning ──planned──▶ following ──arrive──▶ succeeded
+                          ▲   │                 │   ▲
+                recovered │   └──stuck──▶ recovering ◀──stuck──┘
+                          └───────────────┘
+    planning / following / recovering ──abort──▶ aborted, ──cancel──▶ canceled
+    any state ──start_goal──▶ planning (a new goal pre-empts);  ──start_motion──▶ following
+
+The navigation service's thread drives it; the tree only reads ``state`` (a thin action client:
+send a goal in ``initialise()``, map succeeded/aborted/canceled to SUCCESS/FAILURE in
+``update()``, cancel in ``terminate(INVALID)``).
+"""
+
+from __future__ import annotations
+
+from transitions.extensions import LockedMachine
+
+STATES = ("idle", "planning", "following", "recovering", "succeeded", "aborted", "canceled")
+TERMINAL = frozenset({"succeeded", "aborted", "canceled"})
+ACTIVE = frozenset({"planning", "following", "recovering"})
+
+TRANSITIONS = [
+    {"trigger": "start_goal", "source": "*", "dest": "planning"},
+    {"trigger": "start_motion", "source": "*", "dest": "following"},
+    {"trigger": "planned", "source": "planning", "dest": "following"},
+    {"trigger": "stuck", "source": ["planning", "following"], "dest": "recovering"},
+    {"trigger": "recovered", "source": "recovering", "dest": "planning"},
+    {"trigger": "arrive", "source": "following", "dest": "succeeded"},
+    {"trigger": "abort", "source": list(ACTIVE), "dest": "aborted"},
+    {"trigger": "cancel", "source": list(ACTIVE), "dest": "canceled"},
+]
+
+
+class GoalLifecycle:
+    """The model object; ``state`` is one of STATES.
+
+    Args:
+        on_change: called ``(previous, state)`` after every transition.
+    """
+
+    state: str
+
+    def __init__(self, on_change=None) -> None:
+        self._on_change = on_change
+        self.machine = LockedMachine(
+            model=self,
+            states=list(STATES),
+            transitions=TRANSITIONS,
+            initial="idle",
+            auto_transitions=False,
+            send_event=True,
+            after_state_change="_changed",
+        )
+
+    @property
+    def terminal(self) -> bool:
+        """succeeded, aborted or canceled."""
+        return self.state in TERMINAL
+
+    @property
+    def running(self) -> bool:
+        """planning, following or recovering."""
+        return self.state in ACTIVE
+
+    def _changed(self, event) -> None:
+        if self._on_change is not None:
+            self._on_change(event.transition.source, event.transition.dest)

@@ -1,0 +1,666 @@
+"""The navigation service: one thread that plans, follows, recovers and reports.
+
+A thin client (the tree's navigation leaf) calls ``send_goal(pose)`` / ``turn_by(angle)`` /
+``move_by(distance)``, reads ``status`` (the goal lifecycle's state) and ``result``, and calls
+``cancel()``. The service's thread runs the control loop at ``rate_hz`` (Nav2's controller
+server: 20 Hz): plan with the registered planner, follow with regulated pure pursuit, check the
+goal and the progress, and on a bump, a collision ahead or no progress recover (the recovery
+round-robin, then replan) until ``max_recoveries``. All commands go through the safety monitor,
+which stops the base on a bumper, cliff or wheel drop before this thread even hears of it.
+
+Pose: the map pose is the odometry composed with ``T_map_odom``, fixed when the service
+starts from ``initial_pose`` (or later by ``set_pose``). A robot must never move blind: if the
+odometry stops updating for ``odometry_timeout_s`` the goal is aborted and the base stopped.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import threading
+import time
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from vgpn_bt.navigation.checkers import GoalChecker, ProgressChecker
+from vgpn_bt.navigation.controller import (
+    CollisionAhead,
+    ControllerConfig,
+    RegulatedPurePursuit,
+)
+from vgpn_bt.navigation.costmap import Costmap
+from vgpn_bt.navigation.lifecycle import TERMINAL, GoalLifecycle
+from vgpn_bt.navigation.motions import (
+    Motion,
+    MotionConfig,
+    MotionFailed,
+    MoveBy,
+    RecoveryConfig,
+    TurnBy,
+    make_recovery,
+)
+from vgpn_bt.navigation.planner import GlobalPlanner, Plan, PlanningError, create_planner
+from vgpn_bt.navigation.safety import Base, SafetyMonitor, SafetyTrip
+from vgpn_bt.world.frames import Pose2D, wrap_angle
+from vgpn_bt.world.occupancy import OccupancyMap
+
+log = logging.getLogger(__name__)
+
+ORIGIN = Pose2D(0.0, 0.0, 0.0)
+BUMP_MARK_RADIUS = 0.05
+# Where each bumper touches, as an angle from the heading (the Kobuki's three bumper segments).
+BUMPER_ANGLES = {"left": math.radians(45.0), "centre": 0.0, "right": math.radians(-45.0)}
+
+
+@dataclass
+class NavigationResult:
+    """How a goal ended (and, while running, how it is going).
+
+    Args:
+        goal_id: the id ``send_goal``/``turn_by``/``move_by`` returned.
+        kind: "goal", "turn_by" or "move_by".
+        goal: the requested pose (motions: the pose they aim at).
+        status: the lifecycle state at the end.
+        reason: why: "arrived", "canceled", "preempted", "goal_unreachable", "start_blocked",
+            "no_path", "bumped", "cliff", "wheel_drop", "collision_ahead", "no_progress",
+            "timeout", "no_odometry", "recoveries_exhausted", "stopped".
+        final_pose: the pose when it ended.
+        position_error: distance (m) from the final pose to the goal.
+        yaw_error: heading error (rad) at the end.
+        duration_s: from send to end.
+        recoveries: recoveries run.
+        trips: safety trips during the goal.
+        plans: every plan made for it.
+        trace: the robot's poses, sampled each control cycle.
+        plot: the PNG written for it, if any.
+    """
+
+    goal_id: int
+    kind: str
+    goal: Pose2D
+    status: str = "planning"
+    reason: str = ""
+    final_pose: Pose2D | None = None
+    position_error: float = math.nan
+    yaw_error: float = math.nan
+    duration_s: float = 0.0
+    recoveries: list[str] = field(default_factory=list)
+    trips: list[SafetyTrip] = field(default_factory=list)
+    plans: list[Plan] = field(default_factory=list)
+    trace: list[tuple[float, float, float]] = field(default_factory=list)
+    plot: Path | None = None
+    plot_pending: bool = False
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-friendly summary."""
+        final = self.final_pose
+        return {
+            "goal_id": self.goal_id,
+            "kind": self.kind,
+            "goal": [self.goal.x, self.goal.y, self.goal.theta],
+            "status": self.status,
+            "reason": self.reason,
+            "final_pose": None if final is None else [final.x, final.y, final.theta],
+            "position_error": self.position_error,
+            "yaw_error": self.yaw_error,
+            "duration_s": self.duration_s,
+            "recoveries": list(self.recoveries),
+            "trips": [f"{t.kind}:{t.side}" for t in self.trips],
+            "plot": None if self.plot is None else str(self.plot),
+        }
+
+
+@dataclass
+class _Job:
+    result: NavigationResult
+    check_yaw: bool
+    started: float
+    motion: Motion | None = None
+    recovery: Motion | None = None
+    recovery_index: int = 0
+    plan: Plan | None = None
+    pending_trip: SafetyTrip | None = None
+    motion_started: bool = False
+
+
+@dataclass(frozen=True)
+class NavigationConfig:
+    """Service-level settings.
+
+    Args:
+        rate_hz: control loop rate (Nav2 controller server 20 Hz).
+        planner: registered planner name.
+        planner_options: PlannerConfig fields.
+        goal_timeout_s: a goal taking longer is aborted.
+        odometry_timeout_s: odometry older than this aborts the goal.
+        check_yaw: whether goals must reach their heading (per goal overridable).
+    """
+
+    rate_hz: float = 20.0
+    planner: str = "pyastar2d"
+    planner_options: dict = field(default_factory=dict)
+    goal_timeout_s: float = 180.0
+    odometry_timeout_s: float = 0.5
+    check_yaw: bool = True
+
+
+class NavigationService:
+    """Goals, relative motions and their lifecycle, on a thread of its own.
+
+    Args:
+        base: the base (the KobukiDriver): ``set_velocity``, ``odometry``, ``snapshot``,
+            ``add_listener``.
+        costmap: the static costmap.
+        initial_pose: where the robot is in the map when the service starts.
+        config: service settings.
+        controller: path follower parameters.
+        goal_checker, progress_checker: Nav2-like checkers (Kobuki defaults).
+        motion: relative-motion limits.
+        recovery: recovery settings.
+        safety: the safety monitor (one is made and started if None).
+        plot_dir: write one PNG per goal there (None: no plots).
+        objects: semantic-map objects drawn on the plots.
+    """
+
+    def __init__(
+        self,
+        base: Base,
+        costmap: Costmap,
+        *,
+        initial_pose: Pose2D = ORIGIN,
+        config: NavigationConfig | None = None,
+        controller: ControllerConfig | None = None,
+        goal_checker: GoalChecker | None = None,
+        progress_checker: ProgressChecker | None = None,
+        motion: MotionConfig | None = None,
+        recovery: RecoveryConfig | None = None,
+        safety: SafetyMonitor | None = None,
+        plot_dir: str | Path | None = None,
+        objects: tuple = (),
+    ) -> None:
+        self.base = base
+        self.costmap = costmap
+        self.config = config or NavigationConfig()
+        self.planner: GlobalPlanner = create_planner(
+            self.config.planner, **self.config.planner_options
+        )
+        self.controller = RegulatedPurePursuit(costmap=costmap, config=controller)
+        self.goal_checker = goal_checker or GoalChecker()
+        self.progress_checker = progress_checker or ProgressChecker()
+        self.motion_config = motion or MotionConfig()
+        self.recovery_config = recovery or RecoveryConfig()
+        self._own_safety = safety is None
+        self.safety = safety or SafetyMonitor(base)
+        self.plot_dir = None if plot_dir is None else Path(plot_dir)
+        self.objects = tuple(objects)
+        self.lifecycle = GoalLifecycle(on_change=self._on_state_change)
+        self._initial_pose = initial_pose
+        self._T_map_odom = initial_pose
+        self._lock = threading.RLock()
+        self._wake = threading.Event()
+        self._stop = threading.Event()
+        self._thread: threading.Thread | None = None
+        self._job: _Job | None = None
+        self._results: dict[int, NavigationResult] = {}
+        self._next_id = 1
+        self._done = threading.Condition(self._lock)
+        self._plot_queue: list[NavigationResult] = []
+        self._static_occupancy = costmap.occupancy
+        self._bump_marks: list[tuple[float, float]] = []
+        self.loop_stats = LoopStats()
+
+    # -- lifecycle --------------------------------------------------------------------
+
+    def start(self) -> NavigationService:
+        """Anchor the map pose, start the safety monitor and the control thread. Returns self."""
+        if self._thread is None:
+            self.set_pose(self._initial_pose)
+            if self._own_safety:
+                self.safety.start()
+            self.safety.add_trip_listener(self._on_trip)
+            self._stop.clear()
+            self._thread = threading.Thread(target=self._run, name="navigation", daemon=True)
+            self._thread.start()
+        return self
+
+    def stop(self) -> None:
+        """Cancel any goal, stop the base and the thread."""
+        with self._lock:
+            if self.lifecycle.running:
+                self._finish("canceled", "stopped")
+        self._stop.set()
+        self._wake.set()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+            self._thread = None
+        if self._own_safety:
+            self.safety.stop()
+        self.base.set_velocity(0.0, 0.0)
+        if self.plot_dir is not None:
+            self._draw_pending_plots()
+
+    def __enter__(self) -> NavigationService:
+        return self.start()
+
+    def __exit__(self, *exc_info) -> None:
+        self.stop()
+
+    # -- pose -------------------------------------------------------------------------
+
+    def set_pose(self, pose: Pose2D) -> None:
+        """Declare the robot's current map pose (re-anchors odometry to the map)."""
+        odom = self.base.odometry()
+        odom_pose = Pose2D(odom.x, odom.y, odom.theta)
+        with self._lock:
+            self._T_map_odom = pose.compose(odom_pose.inverse())
+
+    def pose(self) -> Pose2D:
+        """The robot's map pose from odometry."""
+        odom = self.base.odometry()
+        return self._T_map_odom.compose(Pose2D(odom.x, odom.y, odom.theta))
+
+    # -- the client API ---------------------------------------------------------------
+
+    @property
+    def status(self) -> str:
+        """The goal lifecycle state: idle, planning, following, recovering, succeeded,
+        aborted or canceled."""
+        return self.lifecycle.state
+
+    @property
+    def goal_id(self) -> int | None:
+        """The current (or last) goal's id."""
+        with self._lock:
+            return None if self._job is None else self._job.result.goal_id
+
+    @property
+    def result(self) -> NavigationResult | None:
+        """The current (or last) goal's result."""
+        with self._lock:
+            return None if self._job is None else self._job.result
+
+    def result_of(self, goal_id: int) -> NavigationResult:
+        """The result of any goal sent so far.
+
+        Raises:
+            KeyError: unknown id.
+        """
+        with self._lock:
+            return self._results[goal_id]
+
+    def send_goal(self, pose: Pose2D, *, check_yaw: bool | None = None) -> int:
+        """Navigate to a map pose (pre-empting any running goal). Returns the goal id."""
+        check_yaw = self.config.check_yaw if check_yaw is None else check_yaw
+        return self._submit(kind="goal", goal=pose, motion=None, check_yaw=check_yaw)
+
+    def turn_by(self, angle: float) -> int:
+        """Rotate in place by ``angle`` rad (positive left). Returns the goal id."""
+        here = self.pose()
+        goal = Pose2D(here.x, here.y, wrap_angle(here.theta + angle))
+        return self._submit(
+            kind="turn_by",
+            goal=goal,
+            motion=TurnBy(angle, config=self.motion_config),
+            check_yaw=True,
+        )
+
+    def move_by(self, distance: float) -> int:
+        """Drive straight by ``distance`` m (negative: backward). Returns the goal id."""
+        here = self.pose()
+        goal = Pose2D(
+            here.x + distance * math.cos(here.theta),
+            here.y + distance * math.sin(here.theta),
+            here.theta,
+        )
+        motion = MoveBy(distance, costmap=self.costmap, config=self.motion_config)
+        return self._submit(kind="move_by", goal=goal, motion=motion, check_yaw=False)
+
+    def cancel(self) -> bool:
+        """Cancel the running goal (the base stops). Returns False when none was running."""
+        with self._lock:
+            if not self.lifecycle.running:
+                return False
+            self._finish("canceled", "canceled")
+            return True
+
+    def wait(self, timeout: float | None = None, *, goal_id: int | None = None) -> str:
+        """Block until the goal (default: the current one) ends; returns the final state.
+
+        Raises:
+            TimeoutError: still running after ``timeout`` seconds.
+        """
+        deadline = None if timeout is None else time.monotonic() + timeout
+        with self._done:
+            goal_id = self.goal_id if goal_id is None else goal_id
+            while True:
+                result = self._results.get(goal_id)
+                if result is not None and result.status in TERMINAL and not result.plot_pending:
+                    return result.status
+                remaining = None if deadline is None else deadline - time.monotonic()
+                if remaining is not None and remaining <= 0:
+                    raise TimeoutError(f"goal {goal_id} still {self.status}")
+                self._done.wait(remaining)
+
+    def feedback(self) -> dict[str, Any]:
+        """State, distance to the goal and recoveries so far (for the tree's blackboard)."""
+        with self._lock:
+            job = self._job
+            pose = self.pose()
+            if job is None:
+                return {"state": self.status, "pose": [pose.x, pose.y, pose.theta]}
+            return {
+                "state": self.status,
+                "goal_id": job.result.goal_id,
+                "pose": [pose.x, pose.y, pose.theta],
+                "distance_remaining": pose.distance_to(job.result.goal),
+                "recoveries": len(job.result.recoveries),
+            }
+
+    # -- internals --------------------------------------------------------------------
+
+    def _submit(self, *, kind: str, goal: Pose2D, motion: Motion | None, check_yaw: bool) -> int:
+        with self._lock:
+            if self.lifecycle.running:
+                self._finish("canceled", "preempted")
+            goal_id = self._next_id
+            self._next_id += 1
+            result = NavigationResult(goal_id=goal_id, kind=kind, goal=goal)
+            self._job = _Job(
+                result=result, check_yaw=check_yaw, started=time.monotonic(), motion=motion
+            )
+            self._results[goal_id] = result
+            self.goal_checker.reset()
+            self.progress_checker.reset()
+            self.controller.reset()
+            if motion is None:
+                self.lifecycle.start_goal()
+            else:
+                self.lifecycle.start_motion()
+        self._wake.set()
+        return goal_id
+
+    def _on_state_change(self, previous: str, state: str) -> None:
+        log.info("navigation: %s -> %s", previous, state)
+        with self._lock:
+            if self._job is not None:
+                self._job.result.status = state
+
+    def _on_trip(self, trip: SafetyTrip) -> None:
+        # The driver's thread: the base is already stopped; just note it for the loop.
+        job = self._job
+        if job is not None and self.lifecycle.running:
+            job.pending_trip = trip
+            self._wake.set()
+
+    def _finish(self, state: str, reason: str) -> None:
+        """End the current goal (lock held): stop the base, record, plot, notify."""
+        job = self._job
+        self.safety.set_velocity(0.0, 0.0)
+        if job is None:
+            return
+        pose = self.pose()
+        result = job.result
+        result.reason = reason
+        result.final_pose = pose
+        result.position_error = pose.distance_to(result.goal)
+        result.yaw_error = abs(wrap_angle(result.goal.theta - pose.theta))
+        result.duration_s = time.monotonic() - job.started
+        {
+            "succeeded": self.lifecycle.arrive,
+            "aborted": self.lifecycle.abort,
+            "canceled": self.lifecycle.cancel,
+        }[state]()
+        if self.plot_dir is not None:
+            # Drawn by the loop thread outside the lock (matplotlib takes a few hundred ms).
+            result.plot_pending = True
+            self._plot_queue.append(result)
+            self._wake.set()
+        self._done.notify_all()
+
+    def _draw_pending_plots(self) -> None:
+        """Draw the queued plots (no lock held); wake waiters when each is written."""
+        from vgpn_bt.navigation.plots import plot_navigation
+
+        while self._plot_queue:
+            result = self._plot_queue.pop(0)
+            try:
+                path = plot_navigation(
+                    self.plot_dir / f"navigation_{result.goal_id:03d}.png",
+                    costmap=self.costmap,
+                    result=result,
+                    objects=self.objects,
+                    bump_marks=tuple(self._bump_marks),
+                )
+            except Exception:
+                log.exception("navigation plot failed")
+                path = None
+            with self._done:
+                result.plot = path
+                result.plot_pending = False
+                self._done.notify_all()
+
+    def _run(self) -> None:
+        period = 1.0 / self.config.rate_hz
+        next_tick = time.monotonic()
+        while not self._stop.is_set():
+            now = time.monotonic()
+            if now < next_tick:
+                self._wake.wait(next_tick - now)
+                self._wake.clear()
+                if self._stop.is_set():
+                    break
+                if time.monotonic() < next_tick and not (self._has_trip() or self._plot_queue):
+                    continue
+            tick_start = time.monotonic()
+            cpu_start = time.thread_time()
+            try:
+                with self._lock:
+                    self._tick(tick_start, period)
+            except Exception:
+                log.exception("navigation loop failed; stopping the base")
+                with self._lock:
+                    if self.lifecycle.running:
+                        self._finish("aborted", "internal_error")
+            self.loop_stats.record(
+                tick_start, time.monotonic() - tick_start, time.thread_time() - cpu_start
+            )
+            if self._plot_queue:
+                self._draw_pending_plots()
+            next_tick = max(next_tick + period, tick_start + period * 0.5)
+
+    def _has_trip(self) -> bool:
+        job = self._job
+        return job is not None and job.pending_trip is not None
+
+    def _tick(self, now: float, dt: float) -> None:
+        job = self._job
+        if job is None or not self.lifecycle.running:
+            return
+        pose = self.pose()
+        job.result.trace.append((pose.x, pose.y, pose.theta))
+        odom = self.base.odometry()
+        if odom.stamp > 0 and now - odom.stamp > self.config.odometry_timeout_s:
+            self._finish("aborted", "no_odometry")
+            return
+        if now - job.started > self.config.goal_timeout_s:
+            self._finish("aborted", "timeout")
+            return
+        if job.pending_trip is not None:
+            trip, job.pending_trip = job.pending_trip, None
+            job.result.trips.append(trip)
+            reason = {"bumper": "bumped", "cliff": "cliff", "wheel_drop": "wheel_drop"}[trip.kind]
+            if trip.kind == "bumper":
+                self._mark_bump(pose, trip.side)
+            if trip.kind == "wheel_drop" or job.result.kind != "goal":
+                self._finish("aborted", reason)
+                return
+            if self.lifecycle.state != "recovering":
+                self._enter_recovery(job, first="back_up")
+                return
+        state = self.lifecycle.state
+        if state == "planning":
+            self._plan(job, pose)
+        elif state == "following":
+            if job.result.kind == "goal":
+                self._follow(job, pose, now, dt)
+            else:
+                self._move(job, pose, now)
+        elif state == "recovering":
+            self._recover(job, pose, now)
+
+    def _mark_bump(self, pose: Pose2D, side: str) -> None:
+        """Put what the bumper hit into the costmap, so replanning goes around it.
+
+        Nav2 would see it with a sensor layer; the Kobuki's only sensor for it is the bumper.
+        """
+        angle = pose.theta + BUMPER_ANGLES.get(side, 0.0)
+        reach = self.costmap.config.robot_radius + self.costmap.resolution
+        self._bump_marks.append(
+            (pose.x + reach * math.cos(angle), pose.y + reach * math.sin(angle))
+        )
+        self._rebuild_costmap()
+
+    def clear_bump_marks(self) -> None:
+        """Forget the obstacles found by bumping (Nav2's "clear costmap")."""
+        with self._lock:
+            self._bump_marks.clear()
+            self._rebuild_costmap()
+
+    def _rebuild_costmap(self) -> None:
+        occupancy = self._static_occupancy
+        grid = occupancy.grid.copy()
+        for x, y in self._bump_marks:
+            row, col = occupancy.world_to_cell(x, y)
+            r = max(int(round(BUMP_MARK_RADIUS / occupancy.resolution)), 0)
+            grid[max(row - r, 0) : row + r + 1, max(col - r, 0) : col + r + 1] = 100
+        marked = OccupancyMap(
+            grid=grid,
+            resolution=occupancy.resolution,
+            origin=occupancy.origin,
+            source=occupancy.source,
+        )
+        self.costmap = Costmap.from_occupancy(marked, config=self.costmap.config)
+        self.controller.costmap = self.costmap
+
+    def _plan(self, job: _Job, pose: Pose2D) -> None:
+        try:
+            plan = self.planner.plan(self.costmap, pose, job.result.goal)
+        except PlanningError as error:
+            log.warning("planning failed: %s", error)
+            if error.reason == "start_blocked":
+                self._enter_recovery(job, first="back_up")
+            else:
+                self._finish("aborted", error.reason)
+            return
+        job.plan = plan
+        job.result.plans.append(plan)
+        self.controller.set_path(plan.xy)
+        self.goal_checker.reset()
+        self.progress_checker.reset()
+        self.lifecycle.planned()
+
+    def _follow(self, job: _Job, pose: Pose2D, now: float, dt: float) -> None:
+        goal = job.plan.goal if job.plan is not None else job.result.goal
+        if self.goal_checker.is_goal_reached(pose, goal, check_yaw=job.check_yaw):
+            self._finish("succeeded", "arrived")
+            return
+        if not self.progress_checker.check(pose, now):
+            log.warning("no progress for %.0f s", self.progress_checker.movement_time_allowance)
+            self._enter_recovery(job)
+            return
+        try:
+            command = self.controller.compute(
+                pose,
+                goal=goal,
+                dt=dt,
+                rotate_to_goal=self.goal_checker.position_reached(pose, goal),
+                check_yaw=job.check_yaw,
+            )
+        except CollisionAhead as error:
+            log.warning("%s", error)
+            self.safety.set_velocity(0.0, 0.0)
+            self._enter_recovery(job)
+            return
+        self.safety.set_velocity(command.linear, command.angular)
+
+    def _move(self, job: _Job, pose: Pose2D, now: float) -> None:
+        motion = job.motion
+        try:
+            if not job.motion_started:
+                motion.start(pose, now)
+                job.motion_started = True
+            command = motion.step(pose, now)
+        except MotionFailed as error:
+            log.warning("%s failed: %s", motion.name, error)
+            self._finish("aborted", error.reason)
+            return
+        if command is None:
+            self._finish("succeeded", "arrived")
+            return
+        self.safety.set_velocity(*command)
+
+    def _enter_recovery(self, job: _Job, *, first: str | None = None) -> None:
+        self.safety.set_velocity(0.0, 0.0)
+        if len(job.result.recoveries) >= self.recovery_config.max_recoveries:
+            self._finish("aborted", "recoveries_exhausted")
+            return
+        order = self.recovery_config.order
+        if first is not None and first in order:
+            name = first
+        else:
+            name = order[job.recovery_index % len(order)]
+            job.recovery_index += 1
+        job.recovery = make_recovery(
+            name,
+            config=self.recovery_config,
+            costmap=self.costmap,
+            motion_config=self.motion_config,
+        )
+        job.result.recoveries.append(name)
+        job.motion_started = False
+        self.lifecycle.stuck()
+
+    def _recover(self, job: _Job, pose: Pose2D, now: float) -> None:
+        if self.safety.active:
+            return  # the safety monitor is backing off; wait for it
+        recovery = job.recovery
+        try:
+            if not job.motion_started:
+                recovery.start(pose, now)
+                job.motion_started = True
+            command = recovery.step(pose, now)
+        except MotionFailed as error:
+            log.warning("recovery %s stopped: %s", recovery.name, error)
+            command = None
+        if command is not None:
+            self.safety.set_velocity(*command)
+            return
+        self.safety.set_velocity(0.0, 0.0)
+        job.recovery = None
+        job.motion_started = False
+        self.controller.reset()
+        self.lifecycle.recovered()
+
+
+class LoopStats:
+    """Control-loop timing: tick start times, wall and CPU durations (bounded history)."""
+
+    def __init__(self, size: int = 4096) -> None:
+        self.size = size
+        self.starts: list[float] = []
+        self.wall: list[float] = []
+        self.cpu: list[float] = []
+
+    def record(self, start: float, wall: float, cpu: float) -> None:
+        """Add one tick."""
+        for values, value in ((self.starts, start), (self.wall, wall), (self.cpu, cpu)):
+            values.append(value)
+            if len(values) > self.size:
+                del values[0]
+
+    def rate_hz(self) -> float:
+        """Mean tick rate over the history."""
+        if len(self.starts) < 2:
+            return 0.0
+        return (len(self.starts) - 1) / (self.starts[-1] - self.starts[0])
