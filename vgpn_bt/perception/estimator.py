@@ -108,6 +108,8 @@ class OpenPoseEstimator:
         upsample: upsampling of the 1/8 maps before peak finding.
         threads: torch intra-op threads.
         grouping: grouping thresholds (default :class:`GroupingConfig`).
+        warm_up: run one blank frame now, so that the first real frame is not slowed by torch's
+            one-time allocations.
 
     Raises:
         vgpn_bt.perception.models.ModelError: the weights are missing or fail their hash check.
@@ -123,6 +125,7 @@ class OpenPoseEstimator:
         upsample: int = DEFAULT_UPSAMPLE,
         threads: int = 2,
         grouping: GroupingConfig | None = None,
+        warm_up: bool = True,
     ) -> None:
         import torch
 
@@ -144,6 +147,9 @@ class OpenPoseEstimator:
         self._smooth_x = kernel.view(1, 1, 1, -1).repeat(19, 1, 1, 1)
         self._smooth_y = kernel.view(1, 1, -1, 1).repeat(19, 1, 1, 1)
         self.timings = Timings()
+        if warm_up:
+            blank = np.full((self.net_size[1], self.net_size[0], 3), 128, dtype=np.uint8)
+            self.maps(blank)
 
     def network_input(self, rgb: np.ndarray) -> tuple[np.ndarray, tuple[float, float]]:
         """The BGR float image fed to the network and its (x, y) scale from ``rgb``.

@@ -49,8 +49,11 @@ class SameConv2d(nn.Conv2d):
         sh, sw = self.stride
         top, bottom = same_padding(x.shape[-2], kh, sh)
         left, right = same_padding(x.shape[-1], kw, sw)
-        if top or bottom or left or right:
-            x = F.pad(x, (left, right, top, bottom))
+        if top == bottom and left == right:  # symmetric: let the convolution pad (no copy)
+            return F.conv2d(
+                x, self.weight, self.bias, self.stride, (top, left), self.dilation, self.groups
+            )
+        x = F.pad(x, (left, right, top, bottom))
         return F.conv2d(x, self.weight, self.bias, self.stride, 0, self.dilation, self.groups)
 
 
@@ -76,8 +79,14 @@ class SeparableBlock(nn.Module):
         self.relu = relu
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = self.pointwise(self.depthwise(x))
-        return F.relu(x) if self.relu else x
+        if self.depthwise.kernel_size == (1, 1) and self.depthwise.stride == (1, 1):
+            # A 1x1 depthwise convolution is a per-channel scale; torch's grouped convolution
+            # would loop over the channels one by one on the CPU.
+            x = x * self.depthwise.weight.view(1, -1, 1, 1)
+        else:
+            x = self.depthwise(x)
+        x = self.pointwise(x)
+        return F.relu(x, inplace=True) if self.relu else x
 
 
 class StageBranch(nn.Sequential):
