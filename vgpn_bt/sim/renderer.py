@@ -9,7 +9,8 @@ Everything is computed in the optical frame, where a pixel's ray is ``t (X, Y, 1
 
 * the floor and each visible box face are planes ``n . p = c``, so ``depth = c / (n . r)``;
   a face's pixels are the projection of its (near-plane clipped) quadrilateral, filled by
-  OpenCV;
+  OpenCV (whose fill includes edge pixels, so a box's silhouette may be one pixel wider than
+  an exact ray cast would make it);
 * capsules are solved as quadratics inside the image rectangle that bounds them.
 """
 
