@@ -19,6 +19,8 @@ from __future__ import annotations
 
 import errno
 import logging
+import os
+import select
 import threading
 import time
 from collections.abc import Callable
@@ -133,7 +135,7 @@ class KobukiDriver:
         stale_after_s: float = 0.1,
         not_kobuki_after_s: float = 2.0,
         reconnect_backoff_s: tuple[float, float] = (0.1, 2.0),
-        read_timeout_s: float = 0.01,
+        read_timeout_s: float = 0.025,
     ) -> None:
         self.port = port
         self.baudrate = baudrate
@@ -152,6 +154,7 @@ class KobukiDriver:
         self._battery: BatteryStatus | None = None
         self._edges = EdgeDetector()
         self._serial: serial.SerialBase | None = None
+        self._fd: int | None = None
         self._finder = PacketFinder()
         self._target = (0, 0)
         self._target_time = 0.0
@@ -327,8 +330,12 @@ class KobukiDriver:
         except (serial.SerialException, OSError, ValueError) as error:
             raise self._open_error(error) from error
         port.reset_input_buffer()
+        # Only a plain device goes around pyserial's read; URL handlers (loop://, spy:// which
+        # logs what it reads, socket://) keep theirs.
+        fd = port.fileno() if type(port) is serial.Serial else None
         with self._lock:
             self._serial = port
+            self._fd = fd
             self._finder = PacketFinder()
             # Identify again: the base behind the port may have been re-flashed or swapped.
             for slot in ("hardware_version", "firmware_version", "udid", "controller_info"):
@@ -350,7 +357,7 @@ class KobukiDriver:
 
     def _close(self) -> None:
         with self._lock:
-            port, self._serial = self._serial, None
+            port, self._serial, self._fd = self._serial, None, None
         if port is not None:
             try:
                 port.close()
@@ -361,11 +368,15 @@ class KobukiDriver:
         """Write one command frame; False if the port is closed or the write failed."""
         frame = command_frame(command)
         with self._write_lock:
-            port = self._serial
+            port, fd = self._serial, self._fd
             if port is None:
                 return False
             try:
-                port.write(frame)
+                # A plain device is written directly (its fd is non-blocking; a 10..19-byte
+                # frame always fits the output buffer of a live port).
+                written = 0 if fd is None else os.write(fd, frame)
+                if written < len(frame):
+                    port.write(frame[written:])
             except (serial.SerialException, OSError) as error:
                 log.warning("writing to %s failed: %s", self.port, error)
                 return False
@@ -394,7 +405,7 @@ class KobukiDriver:
                     backoff = min(2.0 * backoff, self.reconnect_backoff_s[1])
                 continue
             try:
-                data = port.read(port.in_waiting or 1)
+                data = self._read_chunk(port)
             except (serial.SerialException, OSError, TypeError, AttributeError) as error:
                 self._port_lost(f"{self.port} went away: {error}")
                 backoff = self.reconnect_backoff_s[0]
@@ -409,6 +420,27 @@ class KobukiDriver:
                 self._send(BaseControl(0, 0))
                 self._close()
                 break
+
+    def _read_chunk(self, port: serial.SerialBase) -> bytes:
+        """Whatever has arrived, waiting up to ``read_timeout_s`` for the first byte.
+
+        A real serial port (or pty) is waited on with one select() and read with one read(),
+        about a third of pyserial's per-call cost at 50 frames/s; pyserial URL handlers without
+        a file descriptor go through pyserial.
+
+        Raises:
+            serial.SerialException, OSError: the port went away.
+        """
+        fd = self._fd
+        if fd is None:
+            return port.read(port.in_waiting or 1)
+        readable, _, _ = select.select([fd], [], [], self.read_timeout_s)
+        if not readable:
+            return b""
+        data = os.read(fd, 4096)
+        if not data:
+            raise serial.SerialException("the device reports data but returns none (unplugged?)")
+        return data
 
     def _port_lost(self, reason: str) -> None:
         log.warning("%s", reason)

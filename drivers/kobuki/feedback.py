@@ -219,6 +219,9 @@ class FirmwareVersion(_Version):
     _LEGACY: ClassVar[dict[int, tuple[int, int, int]]] = _LEGACY_FIRMWARE
 
 
+_SAMPLE_LAYOUTS = [struct.Struct(f"<{3 * count}h") for count in range(9)]
+
+
 @dataclass(frozen=True)
 class ThreeAxisGyro(Record):
     """id 13: raw L3G4200D samples (sensor axes), 2 + 6*N data bytes, N <= 8 in the C++ driver.
@@ -245,9 +248,8 @@ class ThreeAxisGyro(Record):
         count = (len(data) - 2) // 6
         if data[1] != 3 * count:
             raise ValueError(f"gyro: followed_data_length {data[1]} does not match {3 * count}")
-        values = struct.unpack_from(f"<{3 * count}h", data, 2)
-        samples = tuple(values[k : k + 3] for k in range(0, 3 * count, 3))
-        return cls(data[0], samples)
+        values = iter(_SAMPLE_LAYOUTS[count].unpack_from(data, 2))
+        return cls(data[0], tuple(zip(values, values, values, strict=True)))
 
     def data(self) -> bytes:
         flat = [value for sample in self.samples for value in sample]

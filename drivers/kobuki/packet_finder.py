@@ -13,6 +13,7 @@ It never raises: whatever the input, the worst outcome is counted bytes discarde
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Iterator, Mapping
 from dataclasses import dataclass, field
 
@@ -110,6 +111,21 @@ class PacketFinder:
     def __post_init__(self) -> None:
         self._buffer = bytearray()
         self._pos = 0
+        # Records with a flat fixed layout decode straight from the payload, without slicing,
+        # and are filled through __dict__: a frozen dataclass __init__ goes through
+        # object.__setattr__ per field, twice as slow, and these records have no __post_init__,
+        # so the objects are identical. This is the parser's hot path (50 frames/s x 7 records).
+        self._flat = {
+            identifier: (
+                record.LENGTH,
+                record.LAYOUT.unpack_from,
+                record,
+                tuple(f.name for f in dataclasses.fields(record)),
+            )
+            for identifier, record in self.records.items()
+            if record.from_data.__func__ is Record.from_data.__func__
+            and record.accepts_length.__func__ is Record.accepts_length.__func__
+        }
 
     def feed(self, chunk: bytes | bytearray | memoryview) -> list[Frame]:
         """Add bytes; return every frame they complete, oldest first."""
@@ -159,15 +175,13 @@ class PacketFinder:
                 stats.bytes_discarded += 1
                 pos = start + 1
                 continue
-            body = memoryview(buffer)[start + 2 : end]
+            body = bytes(buffer[start + 2 : end])
             if xor_checksum(body) != 0:
-                body.release()
                 stats.checksum_errors += 1
                 stats.bytes_discarded += 1
                 pos = start + 1
                 continue
-            frame = self._decode(bytes(body[1:-1]))
-            body.release()
+            frame = self._decode(body, 1, end - start - 4)
             if frame is None:
                 stats.malformed += 1
                 stats.bytes_discarded += 1
@@ -183,23 +197,31 @@ class PacketFinder:
             pos = 0
         self._pos = pos
 
-    def _decode(self, payload: bytes) -> Frame | None:
-        """Walk the sub-payloads; None if they do not tile the payload exactly."""
-        offset, size = 0, len(payload)
-        while offset < size:
-            if size - offset < 2 or offset + 2 + payload[offset + 1] > size:
-                return None
-            offset += 2 + payload[offset + 1]
+    def _decode(self, payload: bytes, offset: int, size: int) -> Frame | None:
+        """Walk the ``size`` payload bytes from ``offset``; None if the sub-payloads do not tile
+        them exactly."""
         records: list[Record] = []
         unknown: list[UnknownSubPayload] = []
         malformed: list[MalformedSubPayload] = []
-        table = self.records
-        offset = 0
+        flat, table = self._flat, self.records
+        new = object.__new__
+        size += offset
         while offset < size:
+            if offset + 2 > size:
+                return None
             identifier, length = payload[offset], payload[offset + 1]
-            data = payload[offset + 2 : offset + 2 + length]
-            offset += 2 + length
+            start = offset + 2
+            offset = start + length
+            if offset > size:
+                return None
+            fast = flat.get(identifier)
+            if fast is not None and fast[0] == length:
+                record = new(fast[2])
+                record.__dict__.update(zip(fast[3], fast[1](payload, start)))  # noqa: B905
+                records.append(record)
+                continue
             record_type = table.get(identifier)
+            data = payload[start:offset]
             if record_type is None:
                 unknown.append(UnknownSubPayload(identifier, data))
                 continue

@@ -1,6 +1,7 @@
 """Driver behaviour under faults, through a real pty against the fake firmware."""
 
 import errno
+import gc
 import math
 import threading
 import time
@@ -316,3 +317,18 @@ def test_permission_error_is_mapped_to_dialout_advice():
     error = driver._open_error(serial.SerialException(errno.EACCES, "could not open port"))
     assert isinstance(error, PortPermissionDenied)
     assert "/dev/ttyUSB7" in str(error) and "sudo usermod -aG dialout $USER" in str(error)
+
+
+def test_pyserial_url_is_accepted(fake, tmp_path):
+    # spy:// wraps the real port and hex-dumps the traffic: the driver reads through pyserial.
+    log_file = tmp_path / "spy.log"
+    driver = KobukiDriver(f"spy://{fake.port}?file={log_file}").start()
+    driver.wait_until_streaming(timeout=3.0)
+    driver.set_velocity(0.1, 0.0)
+    assert wait_for(lambda: fake.commanded == (100, 0), timeout=1.0)
+    driver.stop()
+    del driver
+    gc.collect()  # spy:// closes (flushes) its log only when the port object goes away
+    text = log_file.read_text()
+    assert "TX   0000  AA 55 06 01 04 64 00 00  00 67" in text  # the base-control frame, as sent
+    assert "RX" in text
