@@ -75,9 +75,14 @@ def encode_16z_table(values: np.ndarray) -> bytes:
     flat = np.ascontiguousarray(values, dtype=np.uint16).ravel()
     if flat.size == 0:
         raise DepthCodecError("cannot encode an empty frame")
-    table, indices = np.unique(flat, return_inverse=True)
+    # The distinct values, ascending, and each pixel's index among them (a lookup, not a sort).
+    present = np.bincount(flat, minlength=1 << 16) > 0
+    table = np.flatnonzero(present)
+    if table.size > 0xFFFF:
+        raise DepthCodecError("16zT cannot tabulate all 65536 distinct values in one frame")
+    index_of = (np.cumsum(present) - 1).astype(np.uint16)
     header = np.concatenate(([table.size], table)).astype("<u2").tobytes()
-    return header + _encode_stream(indices.astype(np.uint16))
+    return header + _encode_stream(index_of[flat])
 
 
 def _encode_stream(flat: np.ndarray) -> bytes:
@@ -87,60 +92,49 @@ def _encode_stream(flat: np.ndarray) -> bytes:
     current = flat[1:].astype(np.int32)
     diff = flat[:-1].astype(np.int32) - current
     n = diff.size
-    small = np.abs(diff) <= 6
+    small = (diff >= -6) & (diff <= 6)
+    escape = ~small
     # Runs of small differences are cut by escapes; a nibble's position inside its run decides
     # whether it opens a byte (even) or closes one (odd).
-    escapes = np.flatnonzero(~small)
-    run_id = np.cumsum(~small) - (~small)  # escapes belong to the run they terminate
-    run_start = np.concatenate(([0], escapes + 1))[run_id]
-    position = np.arange(n) - run_start
-    next_small = np.concatenate((small[1:], [False]))
-    opens_pair = small & (position % 2 == 0) & next_small
+    index = np.arange(n, dtype=np.int32)
+    last_escape = np.maximum.accumulate(np.where(escape, index, -1))
+    even = ((index - last_escape - 1) & 1) == 0
+    small_even = small & even
+    opens_pair = np.zeros(n, bool)
+    opens_pair[:-1] = small_even[:-1] & small[1:]
     # A nibble left alone before an escape rides in the escape byte; at the very end it is padded.
-    prev_small = np.concatenate(([False], small[:-1]))
-    prev_position = np.concatenate(([0], position[:-1]))
-    escape_takes_nibble = ~small & prev_small & (prev_position % 2 == 0)
-    lone_tail = small[-1] and position[-1] % 2 == 0
+    escape_takes_nibble = np.zeros(n, bool)
+    escape_takes_nibble[1:] = escape[1:] & small_even[:-1]
+    lone_tail = bool(small_even[-1])
 
-    nibble = (diff + 6).astype(np.int32)
-    next_nibble = np.concatenate((nibble[1:], [0]))
-    prev_nibble = np.concatenate(([0], nibble[:-1]))
-    near = np.abs(diff) <= 63
+    nibble = (diff + 6).astype(np.uint8)  # meaningful where small
+    next_nibble = np.zeros(n, np.uint8)
+    next_nibble[:-1] = nibble[1:]
+    prev_nibble = np.zeros(n, np.uint8)
+    prev_nibble[1:] = nibble[:-1]
+    near = (diff >= -63) & (diff <= 63)
 
-    # Each difference emits 0..3 bytes: [b0, b1, b2][:count].
-    count = np.zeros(n, np.int64)
-    b0 = np.zeros(n, np.int32)
-    b1 = np.zeros(n, np.int32)
-    b2 = np.zeros(n, np.int32)
-    count[opens_pair] = 1
-    b0[opens_pair] = (nibble[opens_pair] << 4) | next_nibble[opens_pair]
-    esc = ~small
-    b0[esc] = np.where(
-        escape_takes_nibble[esc], (prev_nibble[esc] << 4) | _ESCAPE_NIBBLE, _ESCAPE_BYTE
+    # Each difference emits 0..3 bytes: row i of `emitted` holds them, `count[i]` says how many.
+    lead = np.where(
+        opens_pair,
+        (nibble << 4) | next_nibble,
+        np.where(escape_takes_nibble, (prev_nibble << 4) | _ESCAPE_NIBBLE, _ESCAPE_BYTE),
     )
-    esc_near = esc & near
-    esc_far = esc & ~near
-    count[esc_near] = 2
-    b1[esc_near] = diff[esc_near] + 192
-    count[esc_far] = 3
-    b1[esc_far] = current[esc_far] >> 8
-    b2[esc_far] = current[esc_far] & 0xFF
+    emitted = np.empty((n, 3), np.uint8)
+    emitted[:, 0] = lead
+    emitted[:, 1] = np.where(near, diff + 192, current >> 8)
+    emitted[:, 2] = current & 0xFF
+    count = np.where(escape, np.where(near, 2, 3), opens_pair).astype(np.int8)
     if lone_tail:
         count[-1] = 1
-        b0[-1] = (nibble[-1] << 4) | _PAD_NIBBLE
+        emitted[-1, 0] = (int(nibble[-1]) << 4) | _PAD_NIBBLE
 
-    emitting = np.flatnonzero(count)
-    counts = count[emitting]
-    starts = np.cumsum(counts) - counts
-    total = int(counts.sum())
-    stream = np.empty(total, np.int32)
-    offset = np.arange(total) - np.repeat(starts, counts)
-    owner = np.repeat(emitting, counts)
-    stream[:] = np.where(offset == 0, b0[owner], np.where(offset == 1, b1[owner], b2[owner]))
+    keep = np.arange(3, dtype=np.int8)[None, :] < count[:, None]
+    stream = emitted[keep]
     # Zero-pair bytes are the pair bytes equal to 0x66 (a payload byte may equal 0x66 too).
-    zero_pair = np.repeat(opens_pair[emitting] & (b0[emitting] == _ZERO_PAIR), counts)
-    zero_pair &= offset == 0
-    return first + _run_length(stream, zero_pair).astype(np.uint8).tobytes()
+    is_zero_pair = np.zeros((n, 3), bool)
+    is_zero_pair[:, 0] = opens_pair & (lead == _ZERO_PAIR)
+    return first + _run_length(stream, is_zero_pair[keep]).tobytes()
 
 
 def _run_length(stream: np.ndarray, zero_pair: np.ndarray) -> np.ndarray:
@@ -162,7 +156,7 @@ def _run_length(stream: np.ndarray, zero_pair: np.ndarray) -> np.ndarray:
     total = int(counts.sum())
     offset = np.arange(total) - np.repeat(starts, counts)
     owner = np.repeat(kept, counts)
-    out = stream[owner].copy()
+    out = stream[owner]
     is_run = zero_pair[owner]
     run_index = np.searchsorted(run_starts, owner[is_run])
     out[is_run] = np.where(
