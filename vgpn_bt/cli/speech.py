@@ -1,0 +1,143 @@
+"""``vgpn listen WAV`` and ``vgpn say TEXT``: the speech path on the command line (DESIGN.md §5)."""
+
+from __future__ import annotations
+
+import argparse
+import shutil
+from pathlib import Path
+
+from vgpn_bt.cli import BadInput, CommandFailed, CommandResult, add_command
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    """Add ``vgpn listen`` and ``vgpn say``."""
+    listen = add_command(
+        subparsers,
+        "listen",
+        handler=listen_command,
+        help="wake word + speech-to-text + parse on a WAV file",
+    )
+    listen.add_argument("wav", help="a WAV file (any rate and channel count)")
+    listen.add_argument(
+        "--no-wake", action="store_true", help="the file holds only the command (no wake phrase)"
+    )
+    listen.add_argument("--wake-phrase", default="hey robot", help="default: %(default)s")
+    listen.add_argument(
+        "--threshold", type=float, default=None, help="keyphrase threshold (default 1e-40)"
+    )
+    words = listen.add_mutually_exclusive_group()
+    words.add_argument(
+        "--world", metavar="SEMANTIC_MAP", help="take the object words from a semantic map YAML"
+    )
+    words.add_argument(
+        "--vocabulary", metavar="FILE", help="a YAML file with categories: and attributes: lists"
+    )
+
+    say = add_command(subparsers, "say", handler=say_command, help="speak a text with espeak-ng")
+    say.add_argument("text", nargs="+", help="what to say")
+    say.add_argument("--wav", metavar="OUT", help="also write the synthesised WAV here")
+    say.add_argument("--voice", default="en-us", help="espeak-ng voice (default: %(default)s)")
+
+
+def listen_command(args: argparse.Namespace) -> CommandResult:
+    """Recognise the command in ``args.wav`` and parse it; exit 1 when not understood.
+
+    Raises:
+        BadInput: the WAV, semantic map or vocabulary cannot be read, or a word of the world
+            has no pronunciation.
+    """
+    from vgpn_bt.speech.audio import AudioFormatError, WavFileSource
+    from vgpn_bt.speech.dictionary import BadPronunciation, MissingPronunciation
+    from vgpn_bt.speech.grammar import GrammarError
+    from vgpn_bt.speech.recognizer import DEFAULT_WAKE_THRESHOLD, SpeechRecognizer
+
+    try:
+        source = WavFileSource(args.wav)
+    except AudioFormatError as error:
+        raise BadInput(str(error)) from error
+    vocabulary = _vocabulary(args)
+    try:
+        recognizer = SpeechRecognizer(
+            vocabulary=vocabulary,
+            wake_phrase=args.wake_phrase,
+            wake_threshold=DEFAULT_WAKE_THRESHOLD if args.threshold is None else args.threshold,
+        )
+    except (MissingPronunciation, BadPronunciation, GrammarError) as error:
+        raise BadInput(str(error)) from error
+    recognizer.reset()
+    wake = None if args.no_wake else recognizer.wait_for_wake(source)
+    payload = {
+        "woke": bool(args.no_wake or wake is not None),
+        "transcript": None,
+        "ok": False,
+        "canonical": None,
+        "error": None,
+        "wake_s": None if wake is None else wake.end_s,
+        "stt": None,
+        "parse": None,
+    }
+    if not payload["woke"]:
+        payload["error"] = f"no wake: {recognizer.wake_phrase!r} not heard in {args.wav}"
+        return CommandResult(payload=payload, text=payload["error"], ok=False)
+    transcript = recognizer.recognize_command(source)
+    payload["transcript"] = transcript.text or None
+    payload["stt"] = transcript.to_json()
+    if not transcript.ok:
+        payload["error"] = transcript.error
+        return CommandResult(payload=payload, text=f"heard: {transcript.error}", ok=False)
+    from vgpn_bt.language.parser import CommandParser
+
+    parsed = CommandParser(vocabulary=vocabulary).parse(transcript.text)
+    payload.update(ok=parsed.ok, canonical=parsed.canonical, error=parsed.error)
+    payload["parse"] = parsed.to_json()
+    text = f"heard: {transcript.text}\n" + (
+        f"  {parsed.canonical}" if parsed.ok else f"  not understood: {parsed.error}"
+    )
+    return CommandResult(payload=payload, text=text, ok=parsed.ok)
+
+
+def say_command(args: argparse.Namespace) -> CommandResult:
+    """Synthesise (and play, when there is a sound device) ``args.text``.
+
+    Raises:
+        CommandFailed: espeak-ng is missing or produced no audio.
+        BadInput: the ``--wav`` destination cannot be written.
+    """
+    from vgpn_bt.speech.tts import Speaker, TtsError
+
+    text = " ".join(args.text)
+    try:
+        with Speaker(voice=args.voice) as speaker:
+            spoken = speaker.say(text)
+            wav = None
+            if args.wav:
+                wav = Path(args.wav)
+                try:
+                    wav.parent.mkdir(parents=True, exist_ok=True)
+                    shutil.copyfile(spoken.wav, wav)
+                except OSError as error:
+                    raise BadInput(f"{wav}: cannot write: {error.strerror}") from error
+    except TtsError as error:
+        raise CommandFailed(str(error)) from error
+    payload = {"text": spoken.text, "wav": None if wav is None else str(wav),
+               "played": spoken.played, "duration_s": round(spoken.duration_s, 3)}  # fmt: skip
+    shown = "played" if spoken.played else "not played (no sound device)"
+    return CommandResult(payload=payload, text=f"{spoken.text!r}: {shown}", ok=True)
+
+
+def _vocabulary(args: argparse.Namespace):
+    from vgpn_bt.language.vocabulary import Vocabulary, VocabularyError
+
+    if args.vocabulary:
+        try:
+            return Vocabulary.load(args.vocabulary)
+        except VocabularyError as error:
+            raise BadInput(str(error)) from error
+    if args.world:
+        from vgpn_bt.world.semantic_map import load_semantic_map
+
+        try:
+            return load_semantic_map(args.world).vocabulary()
+        except Exception as error:  # SemanticMapError and unreadable files alike
+            raise BadInput(f"{args.world}: {error}") from error
+    return None

@@ -1,0 +1,16 @@
+# What the robot says. Keys are referenced by code (pointing failures, decision errors, the
+# tree's prompt leaves); texts may be edited freely. {field} placeholders are filled by the caller.
+cant_see_you: "Sorry, I can't see you!"
+where_pointing: "Sorry, where are you pointing at?"
+no_depth: "Sorry, I can't tell how far away you are. Please step into better light."
+ray_misses_floor: "Sorry, you seem to be pointing above the floor. Please point at the spot."
+not_understood: "Sorry, I didn't understand. Please say it again."
+no_such_object: "Sorry, I can't find a {object} here."
+ambiguous: "Sorry, I am not sure which one you mean. Please point at it."
+unreachable: "Sorry, I can't get there."
+arrived: "I have arrived."
+bumped: "Ouch, I bumped into something. I have stopped."
+listening: "Yes?"
+timeout: "I didn't hear a command."
+stopping: "Stopping."
+going: "On my way."

@@ -1,0 +1,456 @@
+"""Wake word and command recognition with pocketsphinx (reference/speech-nlu.md §1-§2).
+
+One pocketsphinx decoder holds two searches over a restricted dictionary: a keyphrase search for
+the wake phrase and a JSGF search for the command grammar generated from the world's vocabulary.
+An :class:`pocketsphinx.Endpointer` cuts the stream into speech segments, so silence costs
+nothing and a command ends when the speaker stops.
+
+A JSGF search forces any speech into some sentence of the grammar ("what time is it" comes out as
+"walk to a red bed"). Two checks keep such speech from becoming a command:
+
+1. the hypothesis must be a *complete* sentence of the grammar (pocketsphinx returns a partial
+   path when the end state is not reached);
+2. a second pass with the general English language model decodes the same audio. When speech is
+   out of the grammar, the general model finds words that fit the sound much better than the
+   grammar's forced sentence: its acoustic log-likelihood per frame is higher by more than
+   ``reject_margin``. When both passes heard the same words the sentence is accepted whatever
+   the margin. Measured on 50 flite commands and 48 non-commands: in-grammar commands stay below
+   +0.55 (those above +0.3 were all heard alike by both passes); half of the non-commands fail
+   check 1, and most of the rest land at +0.3 ... +4.5, but some that share the command words
+   ("open the window" -> "go to the window") stay low and get through. The benchmark reports
+   the rejection rate; the rate is not 100 %.
+"""
+
+from __future__ import annotations
+
+import logging
+import math
+import os
+import tempfile
+import time
+from collections.abc import Iterable, Iterator, Mapping
+from dataclasses import dataclass
+from typing import Any
+
+from vgpn_bt.language.vocabulary import Vocabulary
+from vgpn_bt.speech.audio import SAMPLE_BYTES, SAMPLE_RATE
+from vgpn_bt.speech.dictionary import dictionary_text, restricted_dictionary
+from vgpn_bt.speech.grammar import CommandGrammar
+
+logger = logging.getLogger(__name__)
+
+DEFAULT_WAKE_PHRASE = "hey robot"
+#: The measured best trade-off for "hey robot" (100/104 clean wakes, no clean false wake).
+DEFAULT_WAKE_THRESHOLD = 1e-40
+DEFAULT_REJECT_MARGIN = 0.3
+NOT_UNDERSTOOD = "not understood"
+NO_SPEECH = "no speech"
+
+_FRAME_S = 0.01  # pocketsphinx feature frame
+_WAKE_SEARCH = "wake"
+_COMMAND_SEARCH = "command"
+
+
+@dataclass(frozen=True)
+class WakeEvent:
+    """The wake phrase was heard.
+
+    Args:
+        phrase: the wake phrase.
+        start_s: when the phrase started, in seconds from the start of the stream.
+        end_s: when it ended.
+        detected_s: stream time when the detection fired (end_s plus the decoder's delay).
+    """
+
+    phrase: str
+    start_s: float
+    end_s: float
+    detected_s: float
+
+
+@dataclass(frozen=True)
+class Transcript:
+    """The outcome of listening for one command.
+
+    Args:
+        text: what the grammar heard (words, numbers spelled out); "" when nothing.
+        ok: True only for a complete, accepted sentence of the command grammar.
+        error: None when ok; otherwise starts with "not understood", "no speech" or "timeout".
+        stt_ms: compute time from the end of speech being detected to this result.
+        lm_text: what the general language model heard (None without the second pass).
+        margin: the second pass's acoustic advantage per frame (natural log); None without it.
+        start_s: speech start in stream seconds (None when there was none).
+        end_s: speech end in stream seconds.
+        endpoint_delay_s: stream time between the speech ending and the endpointer noticing.
+        timed_out: no speech began within the timeout.
+    """
+
+    text: str
+    ok: bool
+    error: str | None
+    stt_ms: float
+    lm_text: str | None = None
+    margin: float | None = None
+    start_s: float | None = None
+    end_s: float | None = None
+    endpoint_delay_s: float | None = None
+    timed_out: bool = False
+
+    def to_json(self) -> dict[str, Any]:
+        """A JSON-ready dict of every field."""
+        return {name: getattr(self, name) for name in self.__dataclass_fields__}
+
+
+class _SpeechStream:
+    """Chunks of any size -> endpointer frames, with the stream clock and a replay buffer."""
+
+    def __init__(self, chunks: Iterable[bytes], endpointer: Any) -> None:
+        self._chunks = iter(chunks)
+        self.endpointer = endpointer
+        self.frame_bytes = endpointer.frame_bytes
+        self._buffer = b""
+        self.samples_in = 0  # samples given to the endpointer so far
+        self.exhausted = False
+        self.segment_frames = 0  # speech frames emitted since the current segment started
+        self.replay = b""  # speech audio after the wake phrase, owed to the command search
+
+    @property
+    def now_s(self) -> float:
+        return self.samples_in / SAMPLE_RATE
+
+    def frames(self) -> Iterator[tuple[bytes | None, float, bool]]:
+        """Yield (speech frame or None, its stream time, segment ended) for every input frame."""
+        while not self.exhausted:
+            while len(self._buffer) < self.frame_bytes:
+                chunk = next(self._chunks, None)
+                if chunk is None:
+                    yield from self._finish()
+                    return
+                self._buffer += chunk
+            frame, self._buffer = self._buffer[: self.frame_bytes], self._buffer[self.frame_bytes :]
+            was_in_speech = self.endpointer.in_speech
+            speech = self.endpointer.process(frame)
+            self.samples_in += self.frame_bytes // SAMPLE_BYTES
+            yield self._emit(speech, was_in_speech)
+
+    def _emit(self, speech: bytes | None, was_in_speech: bool) -> tuple[bytes | None, float, bool]:
+        if speech is None:
+            return None, self.now_s, False
+        if not was_in_speech:
+            self.segment_frames = 0
+        stamp = self.endpointer.speech_start + self.segment_frames * self.endpointer.frame_length
+        self.segment_frames += 1
+        return speech, stamp, not self.endpointer.in_speech
+
+    def _finish(self) -> Iterator[tuple[bytes | None, float, bool]]:
+        self.exhausted = True
+        tail = self._buffer.ljust(self.frame_bytes, b"\0")
+        self._buffer = b""
+        was_in_speech = self.endpointer.in_speech
+        speech = self.endpointer.end_stream(tail)
+        self.samples_in += self.frame_bytes // SAMPLE_BYTES
+        if speech is not None:
+            stamp, ended = self._emit(speech, was_in_speech)[1], True
+            yield speech, stamp, ended
+        elif was_in_speech:
+            yield b"", self.now_s, True
+
+
+class SpeechRecognizer:
+    """Wake word, then one command, from a 16 kHz mono int16 stream.
+
+    Args:
+        vocabulary: the world's categories and attributes (the household default when None).
+        wake_phrase: the keyphrase that wakes the robot.
+        wake_threshold: keyphrase detection threshold; lower fires more readily (and falsely).
+        extra_pronunciations: word -> "PH ON ES" for words not in the CMU dictionary.
+        second_pass: decode with the general language model to reject out-of-grammar speech.
+        reject_margin: reject when the general model's acoustic fit per frame beats the
+            grammar's by more than this (natural log units).
+        endpointer_window: seconds of audio the endpointer judges at once.
+        endpointer_ratio: fraction of that window that must be speech (or silence) to switch.
+        speech_timeout_s: after waking, give up when no speech starts within this many seconds.
+        max_command_s: cut a command that runs longer than this.
+
+    Raises:
+        MissingPronunciation: a grammar or wake word with no pronunciation (named).
+        GrammarError: a vocabulary term that cannot be spoken.
+    """
+
+    def __init__(
+        self,
+        *,
+        vocabulary: Vocabulary | None = None,
+        wake_phrase: str = DEFAULT_WAKE_PHRASE,
+        wake_threshold: float = DEFAULT_WAKE_THRESHOLD,
+        extra_pronunciations: Mapping[str, str] | None = None,
+        second_pass: bool = True,
+        reject_margin: float = DEFAULT_REJECT_MARGIN,
+        endpointer_window: float = 0.3,
+        endpointer_ratio: float = 0.9,
+        speech_timeout_s: float = 5.0,
+        max_command_s: float = 10.0,
+    ) -> None:
+        import pocketsphinx
+
+        self._ps = pocketsphinx
+        self.grammar = CommandGrammar.for_vocabulary(vocabulary)
+        self.wake_phrase = " ".join(wake_phrase.lower().split())
+        self.wake_threshold = wake_threshold
+        self.reject_margin = reject_margin
+        self.endpointer_window = endpointer_window
+        self.endpointer_ratio = endpointer_ratio
+        self.speech_timeout_s = speech_timeout_s
+        self.max_command_s = max_command_s
+        words = set(self.grammar.vocabulary_words) | set(self.wake_phrase.split())
+        self.pronunciations = restricted_dictionary(
+            words, extra_pronunciations=extra_pronunciations
+        )
+        self._decoder = self._restricted_decoder()
+        self._decoder.add_keyphrase(_WAKE_SEARCH, self.wake_phrase)
+        self._decoder.add_jsgf_string(_COMMAND_SEARCH, self.grammar.jsgf())
+        self._general = _general_decoder(pocketsphinx) if second_pass else None
+        self._stream: _SpeechStream | None = None
+        self._stream_key: object = None
+        # Live cepstral mean normalisation carries over between utterances; reset() restores
+        # the start values, so a result never depends on what was heard before the reset.
+        self._initial_cmn = [(d, d.get_cmn()) for d in (self._decoder, self._general) if d]
+
+    def _restricted_decoder(self) -> Any:
+        handle, path = tempfile.mkstemp(prefix="vgpn-", suffix=".dict")
+        try:
+            with os.fdopen(handle, "w", encoding="utf-8") as file:
+                file.write(dictionary_text(self.pronunciations))
+            return self._ps.Decoder(
+                lm=None, dict=path, kws_threshold=self.wake_threshold, loglevel="FATAL"
+            )
+        finally:
+            os.unlink(path)
+
+    # ---- streams ----
+
+    def reset(self) -> None:
+        """Forget the current stream (endpointer state, replay audio, channel normalisation)."""
+        self._stream = None
+        self._stream_key = None
+        for decoder, cmn in self._initial_cmn:
+            decoder.set_cmn(cmn)
+
+    def _stream_for(self, chunks: Iterable[bytes]) -> _SpeechStream:
+        # The same iterable passed again continues the same stream (wake, then command).
+        if self._stream is None or self._stream_key is not chunks or self._stream.exhausted:
+            endpointer = self._ps.Endpointer(
+                window=self.endpointer_window,
+                ratio=self.endpointer_ratio,
+                sample_rate=SAMPLE_RATE,
+            )
+            self._stream = _SpeechStream(chunks, endpointer)
+            self._stream_key = chunks
+        return self._stream
+
+    # ---- wake word ----
+
+    def wait_for_wake(self, chunks: Iterable[bytes]) -> WakeEvent | None:
+        """Consume audio until the wake phrase is heard.
+
+        Pass the same iterable (a source or one iterator) to :meth:`recognize_command` next: it
+        continues the stream, starting with whatever was said right after the wake phrase.
+
+        Args:
+            chunks: 16 kHz mono int16 chunks (an :class:`~vgpn_bt.speech.audio.AudioSource`).
+
+        Returns:
+            The wake event, or None when the audio ended without the phrase.
+        """
+        stream = self._stream_for(chunks)
+        stream.replay = b""
+        decoder = self._decoder
+        decoder.activate_search(_WAKE_SEARCH)
+        segment: list[bytes] = []
+        segment_start = 0.0
+        for speech, stamp, ended in stream.frames():
+            if speech is None:
+                continue
+            if not segment:
+                segment_start = stamp
+                decoder.start_utt()
+            segment.append(speech)
+            decoder.process_raw(speech, full_utt=False)
+            if decoder.hyp() is not None:
+                decoder.end_utt()
+                return self._woke(stream, segment, segment_start, ended)
+            if ended:
+                decoder.end_utt()
+                segment = []
+        return None
+
+    def _woke(
+        self, stream: _SpeechStream, segment: list[bytes], segment_start: float, ended: bool
+    ) -> WakeEvent:
+        words = [s for s in self._decoder.seg() if not s.word.startswith("<")]
+        start_frame = words[0].start_frame if words else 0
+        end_frame = words[-1].end_frame + 1 if words else 0
+        audio = b"".join(segment)
+        if not ended:
+            stream.replay = audio[int(end_frame * _FRAME_S * SAMPLE_RATE) * SAMPLE_BYTES :]
+        event = WakeEvent(
+            phrase=self.wake_phrase,
+            start_s=round(segment_start + start_frame * _FRAME_S, 3),
+            end_s=round(segment_start + end_frame * _FRAME_S, 3),
+            detected_s=round(stream.now_s, 3),
+        )
+        logger.debug("woke: %s", event)
+        return event
+
+    # ---- command ----
+
+    def recognize_command(
+        self, chunks: Iterable[bytes], *, timeout_s: float | None = None
+    ) -> Transcript:
+        """Listen for one command: the next speech segment, decoded with the command grammar.
+
+        Args:
+            chunks: the stream (the same iterable as given to :meth:`wait_for_wake`).
+            timeout_s: give up when no speech starts within this many seconds of stream time
+                (default: ``speech_timeout_s``).
+
+        Returns:
+            The transcript; ``ok`` False with an ``error`` when nothing usable was said.
+        """
+        stream = self._stream_for(chunks)
+        timeout_s = self.speech_timeout_s if timeout_s is None else timeout_s
+        deadline = stream.now_s + timeout_s
+        replay, stream.replay = stream.replay, b""
+        decoders = self._command_decoders()
+        started_at: float | None = None
+        if replay:
+            # The wake phrase's speech segment goes on: the command may follow without a pause.
+            started_at = stream.now_s - len(replay) / (SAMPLE_BYTES * SAMPLE_RATE)
+            self._start(decoders, replay)
+        from_replay = bool(replay)
+        for speech, stamp, ended in stream.frames():
+            if started_at is None:
+                if speech is None:
+                    if stream.now_s >= deadline:
+                        return _timeout(timeout_s)
+                    continue
+                started_at = stamp
+                from_replay = False
+                self._start(decoders, b"")
+            if speech:
+                for decoder in decoders:
+                    decoder.process_raw(speech, full_utt=False)
+            too_long = stamp - started_at >= self.max_command_s
+            if ended or too_long:
+                result = self._finish(decoders, stream, started_at, too_long=too_long)
+                if from_replay and not result.text:
+                    # Only the pause after the wake phrase: wait for the command itself.
+                    started_at = None
+                    continue
+                return result
+        if started_at is not None:
+            return self._finish(decoders, stream, started_at, too_long=False)
+        return Transcript(text="", ok=False, error=f"{NO_SPEECH}: the audio ended", stt_ms=0.0)
+
+    def _command_decoders(self) -> list[Any]:
+        self._decoder.activate_search(_COMMAND_SEARCH)
+        if self._general is None:
+            return [self._decoder]
+        # Both passes must see the same features for their scores to be comparable; the
+        # restricted decoder's normalisation has also adapted on the wake phrase.
+        self._general.set_cmn(self._decoder.get_cmn())
+        return [self._decoder, self._general]
+
+    @staticmethod
+    def _start(decoders: list[Any], audio: bytes) -> None:
+        for decoder in decoders:
+            decoder.start_utt()
+            if audio:
+                decoder.process_raw(audio, full_utt=False)
+
+    def _finish(
+        self, decoders: list[Any], stream: _SpeechStream, started_at: float, *, too_long: bool
+    ) -> Transcript:
+        began = time.perf_counter()
+        for decoder in decoders:
+            decoder.end_utt()
+        text = _hyp_text(self._decoder)
+        lm_text = _hyp_text(self._general) if self._general is not None else None
+        margin = None
+        if self._general is not None and text:
+            margin = _acoustic_per_frame(self._general) - _acoustic_per_frame(self._decoder)
+            margin = margin if math.isfinite(margin) else None
+        speech_end = stream.endpointer.speech_end if not too_long else stream.now_s
+        error = self._judge(text, lm_text, margin)
+        if too_long and error is None:
+            error = f"{NOT_UNDERSTOOD}: speech longer than {self.max_command_s:g} s"
+        return Transcript(
+            text=text,
+            ok=error is None,
+            error=error,
+            stt_ms=round((time.perf_counter() - began) * 1000.0, 2),
+            lm_text=lm_text,
+            margin=None if margin is None else round(margin, 3),
+            start_s=round(started_at, 3),
+            end_s=round(speech_end, 3),
+            endpoint_delay_s=round(max(0.0, stream.now_s - speech_end), 3),
+        )
+
+    def _judge(self, text: str, lm_text: str | None, margin: float | None) -> str | None:
+        heard = f" (heard {lm_text!r})" if lm_text else ""
+        if not text:
+            return f"{NOT_UNDERSTOOD}: no command in the grammar fits{heard}"
+        if not self.grammar.matches(text):
+            return f"{NOT_UNDERSTOOD}: {text!r} is an incomplete command{heard}"
+        if margin is not None and margin > self.reject_margin and lm_text != text:
+            return f"{NOT_UNDERSTOOD}: that was not a command{heard}"
+        return None
+
+    def transcribe(self, chunks: Iterable[bytes], *, wake: bool = True) -> Transcript:
+        """Convenience: (optionally) wait for the wake word, then recognise one command.
+
+        Returns:
+            The transcript; ``error`` starts with "no wake" when the phrase was never heard.
+        """
+        self.reset()
+        if wake and self.wait_for_wake(chunks) is None:
+            return Transcript(
+                text="", ok=False, error=f"no wake: {self.wake_phrase!r} not heard", stt_ms=0.0
+            )
+        try:
+            return self.recognize_command(chunks)
+        finally:
+            self.reset()
+
+
+def _timeout(timeout_s: float) -> Transcript:
+    return Transcript(
+        text="",
+        ok=False,
+        error=f"timeout: no speech within {timeout_s:g} s",
+        stt_ms=0.0,
+        timed_out=True,
+    )
+
+
+def _hyp_text(decoder: Any) -> str:
+    hyp = decoder.hyp()
+    return " ".join(hyp.hypstr.split()) if hyp is not None else ""
+
+
+def _acoustic_per_frame(decoder: Any) -> float:
+    """Mean acoustic log-likelihood per frame over the best path's segments."""
+    total = 0.0
+    frames = 0
+    for segment in decoder.seg() or ():
+        if segment.word == "</s>":  # repeats the last word's score
+            continue
+        total += math.log(max(segment.ascore, 1e-300))
+        frames += segment.end_frame - segment.start_frame + 1
+    return total / frames if frames else -math.inf
+
+
+def _general_decoder(pocketsphinx: Any) -> Any:
+    # The default en-us language model and full dictionary, with its flat-lexicon rescoring pass
+    # on: without it the acoustic margin separates in- from out-of-grammar speech much worse.
+    return pocketsphinx.Decoder(loglevel="FATAL")
