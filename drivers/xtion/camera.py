@@ -347,10 +347,12 @@ class OpenNI2Camera:
             self.recording = inspect_oni(self.uri)
         device = self._open_device(openni2)
         self.connection.fire("opened", reason=self._decode(device.get_device_info().uri))
+        created: list[Any] = []
         try:
-            session = self._configure(openni2, device)
+            session = self._configure(openni2, device, created)
         except BaseException:
-            device.close()
+            for handle in [*created, device]:  # nothing was started yet: no driver thread races
+                handle.close()
             raise
         self._session = session
         self._pairer = FramePairer(tolerance_us=self._tolerance_us(session.depth_mode))
@@ -367,13 +369,14 @@ class OpenNI2Camera:
             where = self.uri or "any device"
             raise CameraNotFound(f"cannot open {where}: {error}") from error
 
-    def _configure(self, openni2: Any, device: Any) -> _Session:
+    def _configure(self, openni2: Any, device: Any, created: list[Any]) -> _Session:
         is_file = bool(device.is_file())
         if is_file:
             device.playback.speed = self._playback_speed
             device.playback.repeat = self._repeat
         depth = device.create_depth_stream()
         color = device.create_color_stream()
+        created += [stream for stream in (depth, color) if stream is not None]
         if depth is None or color is None:
             missing = "depth" if depth is None else "colour"
             raise CameraError(f"{self.uri or 'the device'} has no {missing} stream")
@@ -538,6 +541,7 @@ class OpenNI2Camera:
                 raise CameraDisconnected(f"{self.uri or 'camera'}: {self.connection.reason}")
             remaining = deadline - time.monotonic()
             if self._exhausted(session):
+                self.connection.fire("ended", reason="recording played to its end")
                 raise EndOfRecording(f"{self.uri}: recording played to its end")
             if remaining <= 0:
                 raise GrabTimeout(f"no depth/colour pair from {self.uri or 'the camera'} in time")
