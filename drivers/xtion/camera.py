@@ -34,7 +34,7 @@ import numpy as np
 
 from drivers.xtion.connection import CameraConnection
 from drivers.xtion.frame import XTION_HFOV_RAD, XTION_VFOV_RAD, Intrinsics, RgbdFrame
-from drivers.xtion.library import load_openni2
+from drivers.xtion.library import OpenNI2Unavailable, load_openni2
 from drivers.xtion.modes import (
     PIXEL_FORMAT_NAMES,
     XTION_COLOR_MODE,
@@ -250,7 +250,7 @@ class OpenNI2Camera:
         self._stop.clear()
         try:
             self._connect()
-        except (OniFormatError, UnsupportedMode) as error:
+        except (OniFormatError, UnsupportedMode, OpenNI2Unavailable) as error:
             self.connection.fire("fail", reason=str(error))
             self._closed = True
             raise
