@@ -148,6 +148,7 @@ class FakeKobuki:
         self._slave: int | None = None
         self._slave_name = ""
         self._reconnect_at: float | None = None
+        self._unplug_request: tuple[float, threading.Event] | None = None
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
 
@@ -248,14 +249,17 @@ class FakeKobuki:
 
     def disconnect(self, downtime_s: float = 0.5) -> None:
         """Unplug: close the pty and remove the symlink; after ``downtime_s``, plug back in on a
-        fresh pty behind the same path. The base stops (its USB power went away with the cable
-        in this model: the motion command is cleared)."""
+        fresh pty behind the same path. Like the real base (battery-powered, no command
+        watchdog) it keeps executing the last command meanwhile.
+
+        The streaming thread does the unplugging (so that it never selects on a closed, maybe
+        reused, descriptor); this call returns once it is done.
+        """
+        done = threading.Event()
         with self._lock:
-            self._close_pty()
-            with contextlib.suppress(FileNotFoundError):
-                os.unlink(self._link)
-            self._speed = self._radius = 0
-            self._reconnect_at = time.monotonic() + downtime_s
+            self._unplug_request = (downtime_s, done)
+        if self._thread is not None:
+            done.wait(timeout=2.0)
 
     def set_firmware_version(self, version: tuple[int, int, int]) -> None:
         """What id 11 reports from now on."""
@@ -320,6 +324,14 @@ class FakeKobuki:
         last_step = time.monotonic()
         while not self._stop.is_set():
             now = time.monotonic()
+            if self._unplug_request is not None:
+                with self._lock:
+                    (downtime_s, done), self._unplug_request = self._unplug_request, None
+                    self._close_pty()
+                    with contextlib.suppress(FileNotFoundError):
+                        os.unlink(self._link)
+                    self._reconnect_at = now + downtime_s
+                done.set()
             master = self._master
             if master is None:
                 if self._reconnect_at is not None and now >= self._reconnect_at:

@@ -21,6 +21,7 @@ from drivers.kobuki.feedback import FEEDBACK_RECORDS
 from drivers.kobuki.protocol import HEADER, MIN_PAYLOAD, Record, xor_checksum
 
 _COMPACT_AT = 4096
+_CACHE_SIZE = 512
 
 
 @dataclass(frozen=True)
@@ -111,6 +112,9 @@ class PacketFinder:
     def __post_init__(self) -> None:
         self._buffer = bytearray()
         self._pos = 0
+        # The firmware repeats many sub-payloads byte for byte (docking IR, currents, inputs,
+        # versions); records are immutable, so recent encodings map straight to their record.
+        self._cache: dict[bytes, Record] = {}
         # Records with a flat fixed layout decode straight from the payload, without slicing,
         # and are filled through __dict__: a frozen dataclass __init__ goes through
         # object.__setattr__ per field, twice as slow, and these records have no __post_init__,
@@ -203,7 +207,7 @@ class PacketFinder:
         records: list[Record] = []
         unknown: list[UnknownSubPayload] = []
         malformed: list[MalformedSubPayload] = []
-        flat, table = self._flat, self.records
+        flat, table, cache = self._flat, self.records, self._cache
         new = object.__new__
         size += offset
         while offset < size:
@@ -214,19 +218,26 @@ class PacketFinder:
             offset = start + length
             if offset > size:
                 return None
-            fast = flat.get(identifier)
-            if fast is not None and fast[0] == length:
-                record = new(fast[2])
-                record.__dict__.update(zip(fast[3], fast[1](payload, start)))  # noqa: B905
-                records.append(record)
-                continue
-            record_type = table.get(identifier)
-            data = payload[start:offset]
-            if record_type is None:
-                unknown.append(UnknownSubPayload(identifier, data))
-                continue
-            try:
-                records.append(record_type.from_data(data))
-            except (ValueError, TypeError) as error:
-                malformed.append(MalformedSubPayload(identifier, data, str(error)))
+            encoded = payload[start - 2 : offset]
+            record = cache.get(encoded)
+            if record is None:
+                fast = flat.get(identifier)
+                if fast is not None and fast[0] == length:
+                    record = new(fast[2])
+                    record.__dict__.update(zip(fast[3], fast[1](payload, start)))  # noqa: B905
+                else:
+                    record_type = table.get(identifier)
+                    data = payload[start:offset]
+                    if record_type is None:
+                        unknown.append(UnknownSubPayload(identifier, data))
+                        continue
+                    try:
+                        record = record_type.from_data(data)
+                    except (ValueError, TypeError) as error:
+                        malformed.append(MalformedSubPayload(identifier, data, str(error)))
+                        continue
+                if len(cache) >= _CACHE_SIZE:
+                    cache.clear()
+                cache[encoded] = record
+            records.append(record)
         return Frame(tuple(records), tuple(unknown), tuple(malformed))

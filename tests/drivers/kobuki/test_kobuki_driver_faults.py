@@ -127,9 +127,11 @@ def test_disconnect_and_reconnect(driver, fake):
     recorder = Recorder()
     driver.add_listener(recorder)
     driver.set_velocity(0.2, 0.0)
+    assert wait_for(lambda: fake.commanded == (200, 0), timeout=1.0)
     first_pty = fake.slave_name
     fake.disconnect(downtime_s=0.4)
     assert wait_for(lambda: driver.connection.state == "disconnected", timeout=1.0)
+    assert fake.commanded == (200, 0)  # unplugged, the base drives on
     driver.wait_until_streaming(timeout=5.0)
     states = recorder.states()
     assert states[0] == "disconnected" and states[-3:] == ["connecting", "identifying", "streaming"]
@@ -137,7 +139,9 @@ def test_disconnect_and_reconnect(driver, fake):
     frames = frames_seen(driver)
     assert wait_for(lambda: frames_seen(driver) > frames + 5)
     assert first_pty  # the original pty existed
-    assert fake.commanded == (0, 0)  # nothing resumed the old command after the reconnection
+    # The base kept driving while unplugged (no firmware watchdog); the driver stops it on
+    # reconnection and does not resume the old command.
+    assert fake.commanded == (0, 0)
 
 
 def test_firmware_major_other_than_one_is_refused():
