@@ -2,7 +2,9 @@
 
 Frames: scikit-image's astronaut (one person) and two mirrored copies side by side (two people),
 letter-boxed into 640×480. Each network input size is run ``--runs`` times after a warm-up; the
-table gives medians (and the 90th percentile of the total) in milliseconds.
+table gives medians (and the 90th percentile and minimum of the total) in milliseconds. On a
+shared 2-core machine the minimum is the best estimate of the uncontended cost; the 1-minute
+load average is printed with the table.
 
     .venv/bin/python benchmarks/pose_latency.py [--json] [--runs 15] [--threads 2]
 """
@@ -48,6 +50,7 @@ def measure(estimator: OpenPoseEstimator, frame: np.ndarray, runs: int) -> dict:
         "network_ms": statistics.median(network),
         "grouping_ms": statistics.median(grouping),
         "total_ms": statistics.median(total),
+        "total_min_ms": total[0],
         "total_p90_ms": total[min(len(total) - 1, int(0.9 * len(total)))],
         "people": found,
     }
@@ -79,11 +82,12 @@ def main(argv: list[str] | None = None) -> int:
     print(f"pose latency per 640x480 frame, {args.threads} threads, median of {args.runs} runs "
           f"(load average {result['load_average_1min']:.1f})")  # fmt: skip
     print(f"{'net input':>10} {'frame':>9} {'network':>9} {'grouping':>9} {'total':>8} "
-          f"{'p90':>8} {'people':>6}")  # fmt: skip
+          f"{'p90':>8} {'min':>8} {'people':>6}")  # fmt: skip
     for row in rows:
         print(f"{row['net_size']:>10} {row['frame']:>9} {row['network_ms']:>7.1f}ms "
               f"{row['grouping_ms']:>7.1f}ms {row['total_ms']:>6.1f}ms "
-              f"{row['total_p90_ms']:>6.1f}ms {row['people']:>6}")  # fmt: skip
+              f"{row['total_p90_ms']:>6.1f}ms {row['total_min_ms']:>6.1f}ms "
+              f"{row['people']:>6}")  # fmt: skip
     return 0
 
 
