@@ -140,6 +140,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         stream=sys.stderr,
         format="%(asctime)s %(levelname)s %(name)s: %(message)s",
     )
+    # transitions logs every state change at INFO; our machines log the changes that matter.
+    logging.getLogger("transitions").setLevel(logging.DEBUG if args.verbose else logging.WARNING)
     try:
         result = args.handler(args)
     except BadInput as error:
