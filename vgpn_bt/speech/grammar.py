@@ -150,13 +150,30 @@ class CommandGrammar:
                     seq(words(*_TENS), opt(Ref("digit"))),
                 )
             ),
+            # Degrees up to 360, the parser's limit for a turn.
             "number": Alt(
                 (
                     Ref("below_hundred"),
                     seq(
-                        words("a", "one", "two", "three"),
+                        words("a", "one", "two"),
                         "hundred",
                         opt(seq(opt("and"), Ref("below_hundred"))),
+                    ),
+                    seq(
+                        "three hundred",
+                        opt(
+                            seq(
+                                opt("and"),
+                                Alt(
+                                    (
+                                        Ref("digit"),
+                                        words(*_TEENS),
+                                        seq(words(*_TENS[:4]), opt(Ref("digit"))),
+                                        words("sixty"),
+                                    )
+                                ),
+                            )
+                        ),
                     ),
                 )
             ),  # fmt: skip

@@ -83,6 +83,7 @@ class Speaker:
         if found is None:
             raise TtsError(f"{executable} is not installed (apt-get install espeak-ng)")
         self.executable = found
+        self._check_voice(voice)
         self.voice = voice
         self.rate_wpm = rate_wpm
         if cache_dir is None:
@@ -96,6 +97,29 @@ class Speaker:
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vgpn-tts")
         self._lock = threading.Lock()
         self.history: list[Spoken] = []
+
+    def _check_voice(self, voice: str) -> None:
+        # espeak-ng falls back to its default voice, silently and with exit 0, on a bad name.
+        base, _, variant = voice.partition("+")
+        if base.lower() not in self._voice_names() or (
+            variant and variant.lower() not in self._voice_names("variant")
+        ):
+            raise TtsError(
+                f"espeak-ng has no voice {voice!r} (see espeak-ng --voices and --voices=variant)"
+            )
+
+    def _voice_names(self, kind: str | None = None) -> set[str]:
+        option = "--voices" if kind is None else f"--voices={kind}"
+        listing = subprocess.run(
+            [self.executable, option], capture_output=True, text=True, check=False
+        ).stdout
+        names: set[str] = set()
+        for line in listing.splitlines()[1:]:
+            fields = line.split()
+            if len(fields) >= 5:  # Pty Language Age/Gender VoiceName File [Other languages]
+                names.update({fields[1].lower(), fields[3].lower(), fields[4].lower()})
+                names.add(fields[4].rsplit("/", 1)[-1].lower())
+        return names
 
     # ---- synthesis ----
 

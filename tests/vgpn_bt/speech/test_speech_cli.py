@@ -1,0 +1,92 @@
+"""``vgpn listen`` and ``vgpn say`` through the real command entry point."""
+
+from __future__ import annotations
+
+import json
+import wave
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from vgpn_bt.cli import main
+from vgpn_bt.speech.synthetic import FLITE_RMS, silence
+
+GOFORWARD_RAW = Path("/usr/share/pocketsphinx/test/data/goforward.raw")
+
+
+def _write(path: Path, pcm: bytes, *, rate: int = 16000, channels: int = 1) -> Path:
+    samples = np.frombuffer(pcm, dtype="<i2")
+    if rate != 16000:  # a crude upsampling: the CLI must convert it back
+        samples = np.repeat(samples, rate // 16000)
+    frames = np.repeat(samples[:, None], channels, axis=1)
+    with wave.open(str(path), "wb") as out:
+        out.setnchannels(channels)
+        out.setsampwidth(2)
+        out.setframerate(rate)
+        out.writeframes(frames.astype("<i2").tobytes())
+    return path
+
+
+def _run(capsys, *argv: str) -> tuple[int, dict]:
+    code = main([*argv, "--json"])
+    return code, json.loads(capsys.readouterr().out)
+
+
+@pytest.mark.timeout(90)
+def test_listen_wakes_transcribes_and_parses(tmp_path, capsys, speak):
+    pcm = silence(1.0) + speak("hey robot", FLITE_RMS) + silence(0.4)
+    pcm += speak("go to that black chair", FLITE_RMS) + silence(1.0)
+    wav = _write(tmp_path / "command.wav", pcm, rate=48000, channels=2)
+
+    code, out = _run(capsys, "listen", str(wav))
+
+    assert code == 0
+    assert out["woke"] is True
+    assert out["transcript"] == "go to that black chair"
+    assert out["ok"] is True
+    assert out["canonical"] == "goto(chair, black, that)"
+    assert out["error"] is None
+
+
+@pytest.mark.timeout(60)
+def test_listen_no_wake_on_the_human_recording(tmp_path, capsys):
+    wav = _write(tmp_path / "goforward.wav", GOFORWARD_RAW.read_bytes())
+
+    code, out = _run(capsys, "listen", str(wav), "--no-wake")
+
+    assert code == 0
+    assert out["transcript"] == "go forward ten meters"
+    assert out["canonical"] == "move(forward, 10, meter)"
+
+
+@pytest.mark.timeout(60)
+def test_listen_without_the_wake_phrase_fails(tmp_path, capsys, speak):
+    wav = _write(tmp_path / "nowake.wav", silence(0.5) + speak("stop") + silence(1.0))
+
+    code, out = _run(capsys, "listen", str(wav))
+
+    assert code == 1
+    assert out["woke"] is False and out["ok"] is False
+    assert "no wake" in out["error"]
+
+
+def test_listen_on_a_bad_file_is_bad_input(tmp_path, capsys):
+    bad = tmp_path / "bad.wav"
+    bad.write_bytes(b"not audio")
+
+    code, out = _run(capsys, "listen", str(bad))
+
+    assert code == 2
+    assert "bad.wav" in out["error"]
+
+
+def test_say_writes_the_wav(tmp_path, capsys):
+    target = tmp_path / "out" / "prompt.wav"
+
+    code, out = _run(capsys, "say", "Sorry, I can't see you!", "--wav", str(target))
+
+    assert code == 0
+    assert out["text"] == "Sorry, I can't see you!"
+    assert out["wav"] == str(target) and target.stat().st_size > 10000
+    assert isinstance(out["played"], bool)
