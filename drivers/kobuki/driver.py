@@ -174,10 +174,14 @@ class KobukiDriver:
     def start(self) -> KobukiDriver:
         """Open the port and start the reader thread. Returns self.
 
+        A no-op while running; after a fault it stops and begins again (re-identifying).
+
         Raises:
             PortNotFound, PortPermissionDenied, PortOpenFailed: when the first open fails (the
                 message names the port and says what to do). Later losses are retried.
         """
+        if self.connection.state == "faulted":  # start afresh after a fault
+            self.stop()
         if self._thread is not None:
             return self
         self._stop.clear()
@@ -198,7 +202,8 @@ class KobukiDriver:
             self._target = (0, 0)
         self._stop.set()
         if self._thread is not None:
-            self._thread.join(timeout=2.0)
+            if self._thread is not threading.current_thread():  # stop() from a listener
+                self._thread.join(timeout=2.0)
             self._thread = None
         self._send(BaseControl(0, 0))
         self._close()

@@ -336,3 +336,24 @@ def test_pyserial_url_is_accepted(fake, tmp_path):
     text = log_file.read_text()
     assert "TX   0000  AA 55 06 01 04 64 00 00  00 67" in text  # the base-control frame, as sent
     assert "RX" in text
+
+
+def test_restart_after_a_fault_and_stop_from_a_listener():
+    with FakeKobuki(firmware_version=(3, 0, 0)) as fake:
+        driver = KobukiDriver(fake.port).start()
+        with pytest.raises(FirmwareIncompatible):
+            driver.wait_until_streaming(timeout=3.0)
+        fake.set_firmware_version((1, 2, 0))
+        driver.start()  # after a fault, start() begins again
+        driver.wait_until_streaming(timeout=3.0)
+        stopped = threading.Event()
+
+        def stop_on_bump(event):
+            if isinstance(event, BumperEvent):
+                driver.stop()
+                stopped.set()
+
+        driver.add_listener(stop_on_bump)
+        fake.set_bumper(0b001)
+        assert stopped.wait(timeout=2.0)
+        assert wait_for(lambda: driver.connection.state == "disconnected", timeout=1.0)
