@@ -119,17 +119,26 @@ class FakeProcess:
         self.process.wait(timeout=5)
 
 
+def thread_cpu_seconds(native_id: int) -> float:
+    """utime + stime of one thread of this process, from /proc (clock ticks -> s)."""
+    fields = Path(f"/proc/self/task/{native_id}/stat").read_text().rsplit(")", 1)[1].split()
+    return (int(fields[11]) + int(fields[12])) / os.sysconf("SC_CLK_TCK")
+
+
 def bench_cpu(seconds: float) -> dict:
     fake = FakeProcess()
     try:
         with KobukiDriver(fake.port) as driver:
             driver.wait_until_streaming(timeout=5.0)
+            reader = driver._thread.native_id
             frames_before = driver.snapshot().stats.frames
             wall, cpu = time.perf_counter(), time.process_time()
+            reader_cpu = thread_cpu_seconds(reader)
             end = wall + seconds
             while time.perf_counter() < end:
-                driver.set_velocity(0.2, 0.1)
+                driver.set_velocity(0.2, 0.1)  # a navigation controller's 10 Hz
                 time.sleep(0.1)
+            reader_cpu = thread_cpu_seconds(reader) - reader_cpu
             wall, cpu = time.perf_counter() - wall, time.process_time() - cpu
             frames = driver.snapshot().stats.frames - frames_before
     finally:
@@ -139,6 +148,8 @@ def bench_cpu(seconds: float) -> dict:
         "frames": frames,
         "frame_rate_hz": round(frames / wall, 1),
         "cpu_percent_of_one_core": round(100.0 * cpu / wall, 2),
+        "reader_thread_percent": round(100.0 * reader_cpu / wall, 2),
+        "cpu_us_per_frame": round(1e6 * cpu / max(frames, 1), 1),
         "target_percent": 2.0,
     }
 
@@ -204,7 +215,9 @@ def main(argv: list[str] | None = None) -> int:
     if "cpu" in results:
         r = results["cpu"]
         rows.append((f"driver CPU at {r['frame_rate_hz']} Hz over {r['seconds']} s",
-                     f"{r['cpu_percent_of_one_core']} % of one core", "<= 2 %"))  # fmt: skip
+                     f"{r['cpu_percent_of_one_core']} % of one core (reader thread "
+                     f"{r['reader_thread_percent']} %, {r['cpu_us_per_frame']} us/frame)",
+                     "<= 2 %"))  # fmt: skip
     if "latency" in results:
         r = results["latency"]
         rows.append(("set_velocity -> bytes on the pty",
