@@ -68,7 +68,7 @@ def sensor_noise_m(z_m: np.ndarray, rng: np.random.Generator) -> np.ndarray:
     return rng.normal(0.0, 1.5e-3 * z_m**2)
 
 
-def render(joints, T_map_camera, rng) -> tuple[Person, RgbdFrame]:
+def render(joints, T_map_camera, rng, keypoint_noise_px=0.0) -> tuple[Person, RgbdFrame]:
     T_camera_map = np.linalg.inv(T_map_camera)
     true_z = np.full((INTRINSICS.height, INTRINSICS.width), WALL_M)
     vv, uu = np.mgrid[0 : INTRINSICS.height, 0 : INTRINSICS.width]
@@ -77,15 +77,16 @@ def render(joints, T_map_camera, rng) -> tuple[Person, RgbdFrame]:
     cameras = {n: T_camera_map[:3, :3] @ p + T_camera_map[:3, 3] for n, p in joints.items()}
     for name, pc in sorted(cameras.items(), key=lambda item: -item[1][2]):
         u, v = INTRINSICS.project(pc)
-        keypoints[name] = Keypoint(u=float(u), v=float(v), confidence=0.9)
         true_z[(uu - u) ** 2 + (vv - v) ** 2 <= PATCH_PX**2] = pc[2]
+        du, dv = rng.normal(0.0, keypoint_noise_px, size=2) if keypoint_noise_px else (0.0, 0.0)
+        keypoints[name] = Keypoint(u=float(u + du), v=float(v + dv), confidence=0.9)
     measured = np.rint((true_z + sensor_noise_m(true_z, rng)) * 1000.0)
     depth = np.clip(measured, 0, 65535).astype(np.uint16)
     rgb = np.zeros((INTRINSICS.height, INTRINSICS.width, 3), np.uint8)
     return Person(keypoints=keypoints, score=1.0), RgbdFrame(rgb, depth, INTRINSICS)
 
 
-def run(distances_m, person_m: float, trials: int, seed: int) -> list[dict]:
+def run(distances_m, person_m: float, trials: int, seed: int, noise_px: float) -> list[dict]:
     T = camera_pose()
     rng = np.random.default_rng(seed)
     rows = []
@@ -99,7 +100,7 @@ def run(distances_m, person_m: float, trials: int, seed: int) -> list[dict]:
             eye, wrist = joints["right_eye"], joints["right_wrist"]
             truth = eye + (-eye[2] / (wrist - eye)[2]) * (wrist - eye)
             for _ in range(trials):
-                person, frame = render(joints, T, rng)
+                person, frame = render(joints, T, rng, noise_px)
                 try:
                     result = estimate_pointing([person], frame, T)
                 except PointingFailure:
@@ -123,13 +124,20 @@ def main(argv: list[str] | None = None) -> int:
     parser.add_argument("--trials", type=int, default=25, help="noise draws per target")
     parser.add_argument("--person-m", type=float, default=2.5, help="person's distance to camera")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument(
+        "--keypoint-noise-px", type=float, default=0.0,
+        help="also jitter the 2D keypoints (Gaussian, pixels), as a pose network would",
+    )  # fmt: skip
     args = parser.parse_args(argv)
-    rows = run((1.0, 2.0, 3.0, 4.0, 5.0), args.person_m, args.trials, args.seed)
-    rows += run((2.0,), 1.5, args.trials, args.seed) + run((2.0,), 3.5, args.trials, args.seed)
+    common = (args.trials, args.seed, args.keypoint_noise_px)
+    rows = run((1.0, 2.0, 3.0, 4.0, 5.0), args.person_m, *common)
+    rows += run((2.0,), 1.5, *common) + run((2.0,), 3.5, *common)
     if args.json:
-        print(json.dumps({"noise": "1.5 mm (z/1 m)^2, mm quantised", "rows": rows}))
+        print(json.dumps({"noise": "1.5 mm (z/1 m)^2, mm quantised",
+                          "keypoint_noise_px": args.keypoint_noise_px, "rows": rows}))  # fmt: skip
         return 0
-    print("floor-point error added by the chain (Xtion-like depth noise, exact 2D keypoints)")
+    keypoints = f"2D keypoint noise {args.keypoint_noise_px:g} px"
+    print(f"floor-point error added by the chain (Xtion-like depth noise, {keypoints})")
     print(f"{'person':>7} {'target':>7} {'n':>5} {'fail':>5} {'mean':>8} {'p95':>8} {'max':>8}")
     for row in rows:
         print(f"{row['person_m']:>6.1f}m {row['target_m']:>6.1f}m {row['estimates']:>5} "
