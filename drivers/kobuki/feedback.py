@@ -243,13 +243,13 @@ class ThreeAxisGyro(Record):
 
     @classmethod
     def from_data(cls, data: bytes | memoryview):
-        if not cls.accepts_length(len(data)):
+        count, rest = divmod(len(data) - 2, 6)
+        if rest or not 0 <= count <= cls.MAX_SAMPLES:
             raise ValueError(f"gyro: expected 2 + 6*N (N <= 8) data bytes, got {len(data)}")
-        count = (len(data) - 2) // 6
         if data[1] != 3 * count:
             raise ValueError(f"gyro: followed_data_length {data[1]} does not match {3 * count}")
-        values = iter(_SAMPLE_LAYOUTS[count].unpack_from(data, 2))
-        return cls(data[0], tuple(zip(values, values, values, strict=True)))
+        values = _SAMPLE_LAYOUTS[count].unpack_from(data, 2)
+        return cls(data[0], tuple(values[k : k + 3] for k in range(0, 3 * count, 3)))
 
     def data(self) -> bytes:
         flat = [value for sample in self.samples for value in sample]
