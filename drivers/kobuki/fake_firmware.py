@@ -96,6 +96,8 @@ class FakeKobuki:
         battery_v: the battery voltage reported in id 1.
         link_dir: where to put the ``kobuki`` symlink (default: a private temporary directory).
         period_s: the feedback period (20 ms on the real base).
+        slip: fraction of the wheel motion lost to slip (0 = none): the encoders count what the
+            wheels turn, the true pose and the gyro follow the ground.
     """
 
     def __init__(
@@ -110,8 +112,12 @@ class FakeKobuki:
         battery_v: float = 16.4,
         link_dir: str | os.PathLike | None = None,
         period_s: float = PERIOD_S,
+        slip: float = 0.0,
     ) -> None:
+        if not 0.0 <= slip < 1.0:
+            raise ValueError(f"slip must be in [0, 1), got {slip}")
         self.collision = collision
+        self.slip = slip
         self.period_s = period_s
         self._lock = threading.RLock()
         self._x, self._y, self._theta = (float(value) for value in pose)
@@ -402,9 +408,11 @@ class FakeKobuki:
         pushing: reversing away releases it.
         """
         self._timestamp_ms = (self._timestamp_ms + round(dt * 1000.0)) & 0xFFFF
-        linear, angular = arc_to_velocity(self._speed, self._radius)
+        wheel_linear, wheel_angular = arc_to_velocity(self._speed, self._radius)
         if self._wheel_drop:
-            linear = angular = 0.0  # a dropped wheel has no traction
+            wheel_linear = wheel_angular = 0.0  # a dropped wheel has no traction
+        # Slip: the wheels (and encoders) turn as commanded, the ground moves less.
+        linear, angular = wheel_linear * (1.0 - self.slip), wheel_angular * (1.0 - self.slip)
         moved, bumped = dt, 0
         if self.collision is not None and (linear or angular):
             bumped = self.collision(*self._arc(linear, angular, dt)) & 0x07
@@ -418,16 +426,13 @@ class FakeKobuki:
                         free = middle
                 moved = free
         self._bumper = bumped | self._forced_bumper
-        x, y, theta = self._arc(linear, angular, moved)
-        self._x, self._y = x, y
+        self._x, self._y, _ = self._arc(linear, angular, moved)
         self._theta += angular * moved
         self._heading_travelled += angular * moved
         if bumped:
             linear = angular = 0.0
         self._linear, self._angular = linear, angular
-        left, right = wheel_speeds(*arc_to_velocity(self._speed, self._radius))
-        if self._wheel_drop:
-            left = right = 0.0
+        left, right = wheel_speeds(wheel_linear, wheel_angular)
         self._left_ticks += left * moved * M_TO_TICK
         self._right_ticks += right * moved * M_TO_TICK
 

@@ -357,3 +357,20 @@ def test_restart_after_a_fault_and_stop_from_a_listener():
         fake.set_bumper(0b001)
         assert stopped.wait(timeout=2.0)
         assert wait_for(lambda: driver.connection.state == "disconnected", timeout=1.0)
+
+
+def test_slip_fools_the_encoders_but_not_the_gyro():
+    fake = FakeKobuki(slip=0.2, gyro_offset_deg=10.0)
+    with fake, KobukiDriver(fake.port) as driver:
+        driver.wait_until_streaming(timeout=3.0)
+        end = time.monotonic() + 1.0
+        while time.monotonic() < end:
+            driver.set_velocity(0.2, 0.8)
+            time.sleep(0.05)
+        driver.set_velocity(0.0, 0.0)
+        time.sleep(0.1)
+        odometry, true = driver.odometry(), fake.true_pose
+    travelled = math.hypot(true[0], true[1])
+    assert travelled > 0.1
+    assert math.hypot(odometry.x, odometry.y) == pytest.approx(travelled / 0.8, rel=0.05)
+    assert odometry.theta == pytest.approx(true[2], abs=0.003)  # heading from the gyro
