@@ -199,7 +199,9 @@ class RegulatedPurePursuit:
         cfg = self.config
         if rotate_to_goal:
             if not check_yaw:
-                return self._limit(VelocityCommand(0.0, 0.0, mode="stop"), dt)
+                command = self._limit(VelocityCommand(0.0, 0.0, mode="stop"), dt)
+                self._last = (command.linear, command.angular)
+                return command
             error = wrap_angle(goal.theta - pose.theta)
             w = math.copysign(
                 min(
@@ -208,20 +210,45 @@ class RegulatedPurePursuit:
                 ),
                 error,
             )
-            return self._limit(
+            command = self._limit(
                 VelocityCommand(0.0, w, mode="rotate_to_goal"), dt, linear_limits=False
             )
+            self._last = (command.linear, command.angular)
+            return command
         self._prune(pose)
-        speed = self._last[0]
-        cx, cy = self.carrot(pose, self.lookahead(speed))
+        lookahead = self.lookahead(self._last[0])
+        # Pure pursuit cuts corners; when the arc to the carrot would clip an obstacle, a
+        # nearer carrot (down to a quarter of the lookahead) hugs the path instead.
+        for attempt, distance in enumerate((lookahead, lookahead / 2.0, lookahead / 4.0)):
+            command, carrot_distance = self._track(pose, distance, dt)
+            if not (cfg.use_collision_detection and self.costmap is not None):
+                break
+            try:
+                # Checked as far as the full lookahead whichever carrot steers.
+                self._check_collision(
+                    pose, command, carrot_distance=max(carrot_distance, lookahead)
+                )
+                break
+            except CollisionAhead:
+                if attempt == 2:
+                    raise
+        self._last = (command.linear, command.angular)
+        return command
+
+    def _track(self, pose: Pose2D, lookahead: float, dt: float) -> tuple[VelocityCommand, float]:
+        """The pure-pursuit command toward the carrot at ``lookahead``, and its distance."""
+        cfg = self.config
+        cx, cy = self.carrot(pose, lookahead)
         c, s = math.cos(pose.theta), math.sin(pose.theta)
         dx, dy = cx - pose.x, cy - pose.y
         x, y = c * dx + s * dy, -s * dx + c * dy
         angle = math.atan2(y, x)
+        distance_sq = x * x + y * y
         if cfg.use_rotate_to_heading and abs(angle) > cfg.rotate_to_heading_min_angle:
             w = math.copysign(cfg.rotate_to_heading_angular_vel, angle)
-            return self._limit(VelocityCommand(0.0, w, mode="rotate_to_path", carrot=(cx, cy)), dt)
-        distance_sq = x * x + y * y
+            # Like Nav2's rotateToHeading: stop translating now, ramp only the rotation.
+            command = VelocityCommand(0.0, w, mode="rotate_to_path", carrot=(cx, cy))
+            return self._limit(command, dt, linear_limits=False), math.sqrt(distance_sq)
         curvature = 2.0 * y / distance_sq if distance_sq > 1e-9 else 0.0
         v = cfg.desired_linear_vel
         # Curvature regulation.
@@ -248,10 +275,7 @@ class RegulatedPurePursuit:
         if abs(w) > cfg.max_angular_vel:
             v *= cfg.max_angular_vel / abs(w)
             w = math.copysign(cfg.max_angular_vel, w)
-        command = self._limit(VelocityCommand(v, w, carrot=(cx, cy)), dt)
-        if cfg.use_collision_detection and self.costmap is not None:
-            self._check_collision(pose, command, carrot_distance=math.sqrt(distance_sq))
-        return command
+        return self._limit(VelocityCommand(v, w, carrot=(cx, cy)), dt), math.sqrt(distance_sq)
 
     def _limit(
         self, command: VelocityCommand, dt: float, *, linear_limits: bool = True
@@ -273,7 +297,6 @@ class RegulatedPurePursuit:
             limit = cfg.max_angular_accel * dt
             if abs(dw) > limit:
                 w = last_w + math.copysign(limit, dw)
-        self._last = (v, w)
         return VelocityCommand(v, w, mode=command.mode, carrot=command.carrot)
 
     def _check_collision(

@@ -142,6 +142,7 @@ class GlobalPlanner:
 
     def __init__(self, *, config: PlannerConfig | None = None) -> None:
         self.config = config or PlannerConfig()
+        self._weights_cache: tuple[Costmap, np.ndarray] | None = None
 
     def search(
         self, weights: np.ndarray, start: tuple[int, int], goal: tuple[int, int]
@@ -160,6 +161,14 @@ class GlobalPlanner:
         weights[blocked] = np.inf
         return weights.astype(np.float32)
 
+    def _cached_weights(self, costmap: Costmap) -> np.ndarray:
+        """The weights of the last costmap planned on (costmaps are not edited in place)."""
+        cached = self._weights_cache
+        if cached is None or cached[0] is not costmap:
+            cached = (costmap, self.weights(costmap))
+            self._weights_cache = cached
+        return cached[1]
+
     def plan(self, costmap: Costmap, start: Pose2D, goal: Pose2D) -> Plan:
         """Plan from start to goal.
 
@@ -177,13 +186,14 @@ class GlobalPlanner:
                 the start.
         """
         begin = time.perf_counter()
-        weights = self.weights(costmap)
+        weights = self._cached_weights(costmap)
         start_cell = costmap.world_to_cell(start.x, start.y)
         if not costmap.in_bounds(*start_cell):
             raise StartBlocked(f"start ({start.x:.2f}, {start.y:.2f}) is off the map")
         if costmap.costs[start_cell] == LETHAL:
             raise StartBlocked(f"start ({start.x:.2f}, {start.y:.2f}) is inside an obstacle")
         if not np.isfinite(weights[start_cell]):
+            weights = weights.copy()
             self._open_escape(costmap, weights, start)
         goal_cell = self._goal_cell(costmap, weights, start, goal)
         cells = self.search(weights, start_cell, goal_cell)
