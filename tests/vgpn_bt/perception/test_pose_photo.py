@@ -77,3 +77,10 @@ def test_two_people_side_by_side_are_told_apart(pose_estimator, astronaut):
         score=right.score,
     )
     assert_near_labels(mirrored, flip=512, net_scale=loosen)
+
+
+def test_an_empty_scene_has_nobody(pose_estimator):
+    rng = np.random.default_rng(3)
+    wall = np.clip(rng.normal(128, 10, size=(480, 640, 3)), 0, 255).astype(np.uint8)
+    assert pose_estimator.estimate(wall) == []
+    assert pose_estimator.timings.network_ms > 0
