@@ -23,7 +23,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
         "--net-size",
         metavar="WxH",
         default=None,
-        help="network input box, e.g. 432x368 (default 320x240: slower is more precise)",
+        help="network input box, e.g. 432x324 (default 320x240; larger is slower and finer)",
     )
 
 
