@@ -31,6 +31,7 @@ class BasicSensorData(Record):
 
     ID: ClassVar[int] = 1
     KEY: ClassVar[str] = "basic_sensor"
+    REPEATS: ClassVar[bool] = False  # the millisecond timestamp
     LENGTH: ClassVar[int] = 15
     LAYOUT: ClassVar[struct.Struct] = struct.Struct("<HBBBHHbbBBBB")
 
@@ -231,6 +232,7 @@ class ThreeAxisGyro(Record):
 
     ID: ClassVar[int] = 13
     KEY: ClassVar[str] = "gyro"
+    REPEATS: ClassVar[bool] = False  # the sample frame id
     LENGTH: ClassVar[None] = None
     MAX_SAMPLES: ClassVar[int] = 8
 

@@ -115,6 +115,7 @@ class PacketFinder:
         # The firmware repeats many sub-payloads byte for byte (docking IR, currents, inputs,
         # versions); records are immutable, so recent encodings map straight to their record.
         self._cache: dict[bytes, Record] = {}
+        self._cacheable = {identifier for identifier, r in self.records.items() if r.REPEATS}
         # Records with a flat fixed layout decode straight from the payload, without slicing,
         # and are filled through __dict__: a frozen dataclass __init__ goes through
         # object.__setattr__ per field, twice as slow, and these records have no __post_init__,
@@ -207,7 +208,7 @@ class PacketFinder:
         records: list[Record] = []
         unknown: list[UnknownSubPayload] = []
         malformed: list[MalformedSubPayload] = []
-        flat, table, cache = self._flat, self.records, self._cache
+        flat, table, cache, cacheable = self._flat, self.records, self._cache, self._cacheable
         new = object.__new__
         size += offset
         while offset < size:
@@ -218,8 +219,8 @@ class PacketFinder:
             offset = start + length
             if offset > size:
                 return None
-            encoded = payload[start - 2 : offset]
-            record = cache.get(encoded)
+            encoded = payload[start - 2 : offset] if identifier in cacheable else None
+            record = cache.get(encoded) if encoded is not None else None
             if record is None:
                 fast = flat.get(identifier)
                 if fast is not None and fast[0] == length:
@@ -236,8 +237,9 @@ class PacketFinder:
                     except (ValueError, TypeError) as error:
                         malformed.append(MalformedSubPayload(identifier, data, str(error)))
                         continue
-                if len(cache) >= _CACHE_SIZE:
-                    cache.clear()
-                cache[encoded] = record
+                if encoded is not None:
+                    if len(cache) >= _CACHE_SIZE:
+                        cache.clear()
+                    cache[encoded] = record
             records.append(record)
         return Frame(tuple(records), tuple(unknown), tuple(malformed))

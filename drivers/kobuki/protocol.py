@@ -72,12 +72,15 @@ class Record:
     Subclasses are frozen dataclasses that set ``ID``, ``KEY`` (the JSON name), ``LENGTH`` (data
     bytes; ``None`` when variable) and ``LAYOUT`` (a :class:`struct.Struct` of the raw fields, in
     field order) and may override :meth:`from_data` / :meth:`data` when the layout is not flat.
+    ``REPEATS`` is False for records that carry a per-frame counter (never the same bytes twice
+    in a row), which the packet finder then does not try to look up in its cache.
     """
 
     ID: ClassVar[int]
     KEY: ClassVar[str]
     LENGTH: ClassVar[int | None]
     LAYOUT: ClassVar[struct.Struct]
+    REPEATS: ClassVar[bool] = True
 
     @classmethod
     def accepts_length(cls, length: int) -> bool:
