@@ -59,7 +59,8 @@ class WaitForWakeWord(WorkerLeaf):
 
 
 class ListenForCommand(WorkerLeaf):
-    """Speech to text for one command; FAILURE (reason ``not_understood``) when nothing usable."""
+    """Speech to text for one command; FAILURE (reason ``not_understood``, or ``timeout`` when
+    nothing was said) when nothing usable was heard."""
 
     SERVICES = ("executor", "speech")
     PORTS = (
@@ -79,6 +80,10 @@ class ListenForCommand(WorkerLeaf):
     def finish(self, result: Any) -> py_trees.common.Status:
         self.write("transcript", result.text)
         self.write("stt_ms", float(result.stt_ms))
+        if getattr(result, "timed_out", False):
+            write_failure(self, "timeout")
+            self.feedback_message = "no command after the wake word"
+            return Status.FAILURE
         if not result.ok or not result.text.strip():
             write_failure(self, "not_understood")
             self.feedback_message = f"not heard: {result.error}"

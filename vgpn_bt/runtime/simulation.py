@@ -24,28 +24,19 @@ from vgpn_bt.behaviours.loader import load_tree
 from vgpn_bt.behaviours.nodes import build_registry
 from vgpn_bt.behaviours.services import Services
 from vgpn_bt.config import DEFAULT_TREE
+from vgpn_bt.runtime.health import base_streaming
 from vgpn_bt.runtime.localization import ServiceLocalization
 from vgpn_bt.runtime.mode import RobotMode
 from vgpn_bt.runtime.runner import TreeRunner
-from vgpn_bt.runtime.speech_input import AudioSpeechInput, QueuedAudio, TextSpeechInput
+from vgpn_bt.runtime.speech_input import ListenerSpeechInput, QueuedAudio, TextSpeechInput
 from vgpn_bt.world.frames import Pose2D
 
 logger = logging.getLogger(__name__)
+# transitions logs every state callback at INFO; the runner already logs what changed.
+logging.getLogger("transitions").setLevel(logging.WARNING)
 
 #: Wall-clock seconds one turn may take (wake, listen, look, drive) before it is given up.
 TURN_TIMEOUT_S = 120.0
-
-
-class SynthesisSpeaker:
-    """The robot's loudspeaker in the simulator: each prompt is synthesised to a WAV (kept in
-    the output folder), nothing is played."""
-
-    def __init__(self, speaker: Any) -> None:
-        self.speaker = speaker
-        self.spoken: list[tuple[str, Path]] = []
-
-    def say(self, text: str, *, block: bool = True) -> None:
-        self.spoken.append((text, Path(self.speaker.synthesize(text))))
 
 
 @dataclass
@@ -259,6 +250,7 @@ def run_scenario(
     driver = KobukiDriver(world.port)
     executor = ThreadPoolExecutor(max_workers=4, thread_name_prefix="vgpn-worker")
     navigation = None
+    listener = None
     try:
         driver.start()
         driver.wait_until_streaming(timeout=5.0)
@@ -275,20 +267,27 @@ def run_scenario(
             speech: Any = TextSpeechInput()
             feed: Any = speech
         else:
+            from vgpn_bt.speech.listener import Listener
             from vgpn_bt.speech.recognizer import SpeechRecognizer
 
             feed = QueuedAudio()
-            speech = AudioSpeechInput(SpeechRecognizer(vocabulary=vocabulary), feed)
+            listener = Listener(feed, SpeechRecognizer(vocabulary=vocabulary))
+            listener.start()
+            speech = ListenerSpeechInput(listener)
         prompts = PromptCatalogue.load()
         if estimator == "oracle":
             pose_estimator = OracleEstimator(world.camera.true_people)
         else:
             pose_estimator = create_estimator(estimator)
+        parser = CommandParser(vocabulary=vocabulary)
+        parser.parse("stop")  # load the language model now, not in the first command's timing
         services = Services(
             executor=executor,
             speech=speech,
-            parser=CommandParser(vocabulary=vocabulary),
-            speaker=SynthesisSpeaker(Speaker(cache_dir=None if out is None else out / "tts")),
+            parser=parser,
+            # The simulated robot's voice: synthesised into the output folder, not played.
+            speaker=Speaker(cache_dir=None if out is None else out / "tts", play=False,
+                            listener=listener),
             prompts=prompts,
             camera=world.camera,
             estimator=pose_estimator,
@@ -301,7 +300,7 @@ def run_scenario(
             base=driver,
             localization=localization,
             mode=RobotMode(),
-            health={"base": lambda: driver.connection.state == "streaming"},
+            health={"base": base_streaming(driver)},
         )
         loaded = load_tree(tree, build_registry(services))
         waiting = next(
@@ -320,7 +319,9 @@ def run_scenario(
         logger.info("scenario %s ended: %s", scenario.name, reason)
         result = {"interactions": director.records}
     finally:
-        if navigation is not None and hasattr(navigation, "stop"):
+        if listener is not None:
+            listener.stop()
+        if navigation is not None:
             navigation.stop()
         driver.stop()
         world.close()

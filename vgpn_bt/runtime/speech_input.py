@@ -1,8 +1,7 @@
 """Speech inputs for the WaitForWakeWord / ListenForCommand leaves.
 
-* :class:`AudioSpeechInput` - the real path: a 16 kHz audio stream (microphone, or the simulated
-  user's synthesised voice) through ``SpeechRecognizer.wait_for_wake`` then
-  ``recognize_command`` on the same stream.
+* :class:`ListenerSpeechInput` - the real path: the speech listener's events (wake word, then
+  a command) from a 16 kHz stream (the microphone, or the simulated user's synthesised voice).
 * :class:`TextSpeechInput` - ``--text``: the utterance goes straight to the parser.
 * :class:`QueuedAudio` - an audio stream fed utterance by utterance (the simulator's user),
   silent in between, at the pace of a real microphone.
@@ -77,34 +76,41 @@ class QueuedAudio:
             yield from utterance
 
 
-class AudioSpeechInput:
-    """Wake word and command from one audio stream with the real recogniser.
+class ListenerSpeechInput:
+    """Wake word and command events from the speech listener's own thread.
+
+    The listener drains the audio source continuously (a live microphone must be read) and is
+    paused by the speaker while the robot talks, so the robot never hears itself.
 
     Args:
-        recognizer: a ``vgpn_bt.speech.recognizer.SpeechRecognizer``.
-        source: the audio (a ``MicrophoneSource``, a :class:`QueuedAudio`, any chunk iterable).
+        listener: a started ``vgpn_bt.speech.listener.Listener``.
+        stale_s: a wake event older than this when the tree starts waiting is dropped (it was
+            heard while the robot was busy, e.g. stopped after a bump).
     """
 
-    def __init__(self, recognizer: Any, source: Iterable[bytes]) -> None:
-        self.recognizer = recognizer
-        self._source = iter(source)
-        self._cancel = threading.Event()
-        self._stream: Iterator[bytes] | None = None
-
-    def _chunks(self) -> Iterator[bytes]:
-        for chunk in self._source:
-            if self._cancel.is_set():
-                return
-            yield chunk
+    def __init__(self, listener: Any, *, stale_s: float = 2.0) -> None:
+        self.listener = listener
+        self.stale_s = stale_s
 
     def wait_for_wake(self, cancel: threading.Event) -> bool:
-        self._cancel = cancel
-        self.recognizer.reset()
-        self._stream = self._chunks()
-        return self.recognizer.wait_for_wake(self._stream) is not None
+        began = time.monotonic()
+        while not cancel.is_set():
+            event = self.listener.next_event(timeout=_POLL_S)
+            if event is None:
+                continue
+            if event.kind == "stopped":
+                return False
+            if event.kind == "woke" and event.stamp >= began - self.stale_s:
+                return True
+            # A command nobody asked for (or an old wake): not for this interaction.
+        return False
 
     def listen(self, cancel: threading.Event) -> Any:
-        self._cancel = cancel
-        if self._stream is None:
-            self._stream = self._chunks()
-        return self.recognizer.recognize_command(self._stream)
+        while not cancel.is_set():
+            event = self.listener.next_event(timeout=_POLL_S)
+            if event is None or event.kind == "woke":
+                continue
+            if event.kind == "stopped":
+                return Transcript(text="", ok=False, error=f"listener stopped: {event.error}")
+            return event.transcript
+        return Transcript(text="", ok=False, error="cancelled")

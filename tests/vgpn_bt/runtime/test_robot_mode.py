@@ -36,3 +36,24 @@ def test_no_motion_from_estop_or_fault_and_nothing_after_shutdown():
         assert not getattr(mode, f"may_{trigger}")()
     assert set(STATES) == {"booting", "ready", "interacting", "navigating", "estop", "fault",
                            "shutdown"}
+
+
+def test_debounced_health_tolerates_a_blip_not_a_loss():
+    from vgpn_bt.runtime.health import DebouncedHealth
+
+    now = [0.0]
+    state = {"ok": True}
+    health = DebouncedHealth(lambda: state["ok"], grace_s=0.5, clock=lambda: now[0])
+    assert health()
+    state["ok"] = False
+    now[0] = 0.1
+    assert health()  # a blip
+    now[0] = 0.3
+    assert health()
+    state["ok"] = True
+    assert health()
+    state["ok"] = False
+    now[0] = 1.0
+    assert health()
+    now[0] = 1.6
+    assert not health()  # lost for longer than the grace

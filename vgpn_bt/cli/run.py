@@ -1,0 +1,35 @@
+"""``vgpn run CONFIG.yaml``: the real robot (long-running; Ctrl-C or SIGTERM stops it safely)."""
+
+from __future__ import annotations
+
+import argparse
+
+from vgpn_bt.cli import BadInput, CommandFailed, CommandResult, add_command
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    run = add_command(subparsers, "run", handler=run_command,
+                      help="run the robot from a config (Kobuki, Xtion, microphone, speaker)")
+    run.add_argument("config", metavar="CONFIG.yaml")
+    run.add_argument("--snapshots", metavar="JSONL",
+                     help="record every tick's statuses and blackboard to this file")
+    run.add_argument("--duration", type=float, metavar="S",
+                     help="stop after this many seconds (default: until Ctrl-C)")
+
+
+def run_command(args: argparse.Namespace) -> CommandResult:
+    from vgpn_bt.behaviours.loader import TreeFileError
+    from vgpn_bt.config import ConfigError, load_config
+    from vgpn_bt.runtime.robot import DeviceStartError, run_robot
+    from vgpn_bt.world.occupancy import MapError
+    from vgpn_bt.world.semantic_map import SemanticMapError
+
+    try:
+        config = load_config(args.config)
+        reason = run_robot(config, snapshot_path=args.snapshots, max_duration_s=args.duration)
+    except (ConfigError, TreeFileError, MapError, SemanticMapError) as error:
+        raise BadInput(str(error)) from None
+    except DeviceStartError as error:
+        raise CommandFailed(str(error)) from None
+    return CommandResult(payload={"config": args.config, "stopped": reason},
+                         text=f"stopped: {reason}")
