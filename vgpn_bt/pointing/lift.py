@@ -25,6 +25,8 @@ BODY_KEYPOINTS = (
 def window_depths_m(depth_mm: np.ndarray, u: float, v: float, half_window: int) -> np.ndarray:
     """The valid depths (m) in the (2·half_window+1)² window around pixel (u, v), flattened."""
     height, width = depth_mm.shape
+    if not (np.isfinite(u) and np.isfinite(v)):
+        return np.empty(0)
     col, row = int(round(u)), int(round(v))
     if not (0 <= col < width and 0 <= row < height):
         return np.empty(0)

@@ -30,6 +30,7 @@ def test_window_ignores_invalid_pixels_and_clips_at_the_border():
     np.testing.assert_allclose(values, [1.5] * 4)
     assert window_depths_m(depth, -5.0, 10.0, 3).size == 0
     assert window_depths_m(depth, 160.0, 10.0, 3).size == 0
+    assert window_depths_m(depth, float("nan"), 10.0, 3).size == 0  # projected from behind
 
 
 def test_outliers_against_the_body_are_rejected_before_the_median():
