@@ -86,7 +86,8 @@ def plot_interaction(
             ax.annotate(obj.id, obj.position, ha="center", va="center", fontsize=7)
     if len(robot_path):
         xy = np.asarray([p[:2] for p in robot_path], dtype=float)
-        ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:purple", linewidth=1.5, label="robot path")
+        ax.plot(xy[:, 0], xy[:, 1], "-", color="tab:purple", linewidth=1.5, label="robot path",
+                zorder=4)
         _pose_arrow(ax, robot_path[0], color="tab:gray", label="start")
     final = robot_pose if robot_pose is not None else (robot_path[-1] if len(robot_path) else None)
     if final is not None:
@@ -100,11 +101,14 @@ def plot_interaction(
         end = floor_point
         if end is None or direction[2] >= 0:
             end = tuple(origin[:2] + 3.0 * direction[:2] / max(np.linalg.norm(direction[:2]), 1e-9))
-        ax.plot([origin[0], end[0]], [origin[1], end[1]], "--", color="tab:red", label="pointing")
+        ax.plot([origin[0], end[0]], [origin[1], end[1]], "--", color="tab:red", label="pointing",
+                zorder=4)
     if floor_point is not None:
-        ax.plot(*floor_point, "x", color="tab:red", markersize=10, mew=2, label="floor point")
+        ax.plot(*floor_point, "x", color="tab:red", markersize=10, mew=2, label="floor point",
+                zorder=5)
     if target_point is not None:
-        ax.plot(*target_point, "*", color="tab:green", markersize=14, label="target")
+        ax.plot(*target_point, "*", color="darkgreen", markersize=14, label="target", zorder=5,
+                markeredgecolor="white")
     ax.set_aspect("equal")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
@@ -122,7 +126,7 @@ def plot_interaction(
 def _pose_arrow(ax, pose: Sequence[float], *, color: str, label: str | None = None) -> None:
     x, y = pose[0], pose[1]
     theta = pose[2] if len(pose) > 2 else 0.0
-    ax.plot(x, y, "o", color=color, markersize=6, label=label)
+    ax.plot(x, y, "o", color=color, markersize=6, label=label, zorder=4)
     if len(pose) > 2:
         ax.arrow(x, y, 0.35 * math.cos(theta), 0.35 * math.sin(theta), head_width=0.1,
-                 color=color, length_includes_head=True)
+                 color=color, length_includes_head=True, zorder=4)
