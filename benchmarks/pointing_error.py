@@ -3,7 +3,8 @@
 A person stands ``--person-m`` in front of the robot's camera (0.60 m high, pitched up 15°,
 DESIGN.md §4) and points at floor targets 1–5 m from their feet, in four directions (±45°, ±90°
 from the camera). The 2D keypoints are exact projections; the depth image carries, per pixel,
-the true depth plus Gaussian noise σ = 1.5 mm·(z / 1 m)², quantised to whole millimetres, over a
+the true depth of the skin (eyes 1.2 cm, wrists 2.5 cm in front of the joint centres, as the
+chain assumes) plus Gaussian noise σ = 1.5 mm·(z / 1 m)², quantised to whole millimetres, over a
 wall at 6 m. The error is the distance between the estimated floor point and the true one (the
 intersection of the true eye→wrist line with the floor): what lifting, windowed medians and
 the ray construction add, not the user's own pointing error.
@@ -23,6 +24,7 @@ import numpy as np
 from drivers.xtion.frame import Intrinsics, RgbdFrame
 from vgpn_bt.perception.keypoints import Keypoint, Person
 from vgpn_bt.pointing import PointingFailure, estimate_pointing
+from vgpn_bt.pointing.config import JOINT_DEPTH_OFFSETS_M
 
 INTRINSICS = Intrinsics.from_fov(width=640, height=480)
 CAMERA_HEIGHT_M = 0.60
@@ -77,7 +79,9 @@ def render(joints, T_map_camera, rng, keypoint_noise_px=0.0) -> tuple[Person, Rg
     cameras = {n: T_camera_map[:3, :3] @ p + T_camera_map[:3, 3] for n, p in joints.items()}
     for name, pc in sorted(cameras.items(), key=lambda item: -item[1][2]):
         u, v = INTRINSICS.project(pc)
-        true_z[(uu - u) ** 2 + (vv - v) ** 2 <= PATCH_PX**2] = pc[2]
+        # The sensor sees the skin, in front of the joint centre along the line of sight.
+        skin = pc * (1.0 - JOINT_DEPTH_OFFSETS_M.get(name, 0.0) / np.linalg.norm(pc))
+        true_z[(uu - u) ** 2 + (vv - v) ** 2 <= PATCH_PX**2] = skin[2]
         du, dv = rng.normal(0.0, keypoint_noise_px, size=2) if keypoint_noise_px else (0.0, 0.0)
         keypoints[name] = Keypoint(u=float(u + du), v=float(v + dv), confidence=0.9)
     measured = np.rint((true_z + sensor_noise_m(true_z, rng)) * 1000.0)

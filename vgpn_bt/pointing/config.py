@@ -3,7 +3,15 @@
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+
+# How far a joint centre lies behind the skin the depth camera sees, along the line of sight:
+# an eye's centre ~1.2 cm behind the cornea, a wrist's ~2.5 cm behind its surface (half a
+# 5 cm thick wrist). 2D keypoints are projections of joint centres; depth is of the surface.
+JOINT_DEPTH_OFFSETS_M: Mapping[str, float] = {
+    "right_eye": 0.012, "left_eye": 0.012, "right_wrist": 0.025, "left_wrist": 0.025,
+}  # fmt: skip
 
 
 @dataclass(frozen=True)
@@ -23,6 +31,9 @@ class PointingConfig:
             and the nearest person wins.
         use_body_axis: take the body's downward axis from neck to mid-hip when both are seen
             (and within 45° of gravity); otherwise the map's -z.
+        joint_depth_offsets_m: keypoint name -> metres its lifted point is pushed back along
+            the line of sight, from the measured surface to the joint centre (default
+            :data:`JOINT_DEPTH_OFFSETS_M`; a simulator passes the radii of its own body model).
     """
 
     depth_window_half_px: int = 3
@@ -33,6 +44,9 @@ class PointingConfig:
     max_range_m: float = 8.0
     tie_angle_rad: float = math.radians(5.0)
     use_body_axis: bool = True
+    joint_depth_offsets_m: Mapping[str, float] = field(
+        default_factory=lambda: dict(JOINT_DEPTH_OFFSETS_M)
+    )
 
     def __post_init__(self) -> None:
         if self.depth_window_half_px < 0 or self.min_depth_samples < 1:

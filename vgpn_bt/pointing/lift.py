@@ -4,6 +4,10 @@ Each keypoint's depth is the median of the valid depths (0 = invalid) in a small
 it, after dropping depths that disagree with the body: a keypoint is on the person, so a window
 sample far from the body's depth (the wall behind a thin wrist, the floor, a hole edge) is an
 outlier. The body's depth is the median over the torso and head keypoints' windows.
+
+The depth is of the skin; a 2D keypoint is the projection of a joint centre behind it. Each lifted
+point is pushed back along its line of sight by the joint's offset
+(``PointingConfig.joint_depth_offsets_m``: eyes ~1 cm, wrists ~2.5 cm).
 """
 
 from __future__ import annotations
@@ -95,5 +99,7 @@ def lift_keypoints(
             continue
         z = keypoint_depth_m(frame, keypoint.u, keypoint.v, body_m=body, config=config)
         if z is not None:
-            points[name] = frame.intrinsics.deproject(keypoint.u, keypoint.v, z)
+            surface = frame.intrinsics.deproject(keypoint.u, keypoint.v, z)
+            offset = config.joint_depth_offsets_m.get(name, 0.0)
+            points[name] = surface * (1.0 + offset / float(np.linalg.norm(surface)))
     return points, body

@@ -17,6 +17,7 @@ from vgpn_bt.pointing import (
     RayMissesFloor,
     estimate_pointing,
 )
+from vgpn_bt.pointing.config import JOINT_DEPTH_OFFSETS_M
 
 INTRINSICS = Intrinsics.from_fov(width=640, height=480)
 WALL_MM = 7000  # background behind the person
@@ -81,13 +82,21 @@ def standing_person(
     return joints
 
 
+def surface(name: str, joint_camera: np.ndarray) -> np.ndarray:
+    """The skin point the sensor sees in front of a joint, on the same line of sight."""
+    offset = JOINT_DEPTH_OFFSETS_M.get(name, 0.0)
+    return joint_camera * (1.0 - offset / np.linalg.norm(joint_camera))
+
+
 def quantise(joints: dict[str, np.ndarray], T_map_camera: np.ndarray) -> dict[str, np.ndarray]:
-    """Move each joint along its camera ray so its depth is a whole millimetre (as the sensor)."""
+    """Move each joint along its line of sight so that its skin's depth is a whole millimetre."""
     T_camera_map = np.linalg.inv(T_map_camera)
     out = {}
     for name, p in joints.items():
-        pc = T_camera_map[:3, :3] @ p + T_camera_map[:3, 3]
-        pc = pc * (round(pc[2] * 1000.0) / 1000.0) / pc[2]
+        skin = surface(name, T_camera_map[:3, :3] @ p + T_camera_map[:3, 3])
+        skin = skin * (round(skin[2] * 1000.0) / 1000.0) / skin[2]
+        offset = JOINT_DEPTH_OFFSETS_M.get(name, 0.0)
+        pc = skin * (1.0 + offset / np.linalg.norm(skin))
         out[name] = T_map_camera[:3, :3] @ pc + T_map_camera[:3, 3]
     return out
 
@@ -107,7 +116,7 @@ def render(
             u, v = INTRINSICS.project(pc)
             keypoints[name] = Keypoint(u=float(u), v=float(v), confidence=0.9)
             disk = (uu - round(u)) ** 2 + (vv - round(v)) ** 2 <= DISK_PX**2
-            z_mm = np.uint16(round(pc[2] * 1000.0))
+            z_mm = np.uint16(round(surface(name, pc)[2] * 1000.0))
             depth[disk] = np.minimum(depth[disk], z_mm)
         people.append(Person(keypoints=keypoints, score=1.0))
     return people, depth

@@ -57,8 +57,12 @@ def test_lifted_points_deproject_exactly():
     )
     assert body == 2.5
     assert set(points) == {"right_wrist"}
-    expected = [(30 - 79.5) * 2.5 / 500, (90 - 59.5) * 2.5 / 500, 2.5]
-    np.testing.assert_allclose(points["right_wrist"], expected)
+    skin = np.array([(30 - 79.5) * 2.5 / 500, (90 - 59.5) * 2.5 / 500, 2.5])
+    # The wrist's centre is 2.5 cm behind the skin the sensor sees, on the same line of sight.
+    np.testing.assert_allclose(points["right_wrist"], skin * (1 + 0.025 / np.linalg.norm(skin)))
+    bare = PointingConfig(joint_depth_offsets_m={})
+    points, _ = lift_keypoints(person, frame(depth), ["right_wrist"], config=bare)
+    np.testing.assert_allclose(points["right_wrist"], skin)
 
 
 def test_floor_intersection_is_exact_and_refuses_bad_rays():
