@@ -221,6 +221,7 @@ class FirmwareVersion(_Version):
 
 
 _SAMPLE_LAYOUTS = [struct.Struct(f"<{3 * count}h") for count in range(9)]
+_SAMPLE_SLICES = [[slice(k, k + 3) for k in range(0, 3 * count, 3)] for count in range(9)]
 
 
 @dataclass(frozen=True)
@@ -251,7 +252,7 @@ class ThreeAxisGyro(Record):
         if data[1] != 3 * count:
             raise ValueError(f"gyro: followed_data_length {data[1]} does not match {3 * count}")
         values = _SAMPLE_LAYOUTS[count].unpack_from(data, 2)
-        return cls(data[0], tuple(values[k : k + 3] for k in range(0, 3 * count, 3)))
+        return cls(data[0], tuple(map(values.__getitem__, _SAMPLE_SLICES[count])))
 
     def data(self) -> bytes:
         flat = [value for sample in self.samples for value in sample]
