@@ -164,3 +164,62 @@ def test_unreachable_goal_aborts_without_moving(room, base_factory):
         assert nav.wait(timeout=10) == "aborted"
         assert nav.result_of(goal_id).reason == "goal_unreachable"
     assert true_pose(fake).distance_to(start) < 0.01
+
+
+def wait_until(predicate, timeout=2.0):
+    deadline = time.monotonic() + timeout
+    while time.monotonic() < deadline:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return False
+
+
+@pytest.mark.timeout(30)
+@pytest.mark.parametrize(
+    ("bits", "turn_sign"), [(0x02, 0), (0x04, -1), (0x01, +1)], ids=["centre", "left", "right"]
+)
+def test_safety_monitor_backs_off_like_the_kobuki_safety_controller(
+    room, base_factory, bits, turn_sign
+):
+    from vgpn_bt.navigation.safety import SafetyMonitor
+
+    _, world = room
+    fake, driver = base_factory(Pose2D(2.0, 4.0, 0.0), world)
+    safety = SafetyMonitor(driver, extend_s=0.3).start()
+    try:
+        assert safety.set_velocity(0.2, 0.0)
+        assert wait_until(lambda: fake.commanded[0] > 0)
+        fake.set_bumper(bits)
+        # Reversing (speed < 0), turning away from the side that was hit.
+        assert wait_until(lambda: fake.commanded[0] < 0)
+        assert safety.active and safety.hazard
+        linear, angular = safety.command()
+        assert linear == pytest.approx(-0.1)
+        assert math.copysign(1, angular) == turn_sign if turn_sign else angular == 0.0
+        assert not safety.set_velocity(0.2, 0.0)  # navigation is locked out meanwhile
+        fake.set_bumper(0)
+        assert wait_until(lambda: not safety.active, timeout=2.0)
+        assert wait_until(lambda: fake.commanded == (0, 0))
+        assert safety.trips[0].kind == "bumper"
+        assert safety.set_velocity(0.1, 0.0)
+    finally:
+        safety.stop()
+
+
+@pytest.mark.timeout(30)
+def test_safety_monitor_backs_off_from_a_cliff(room, base_factory):
+    from vgpn_bt.navigation.safety import SafetyMonitor
+
+    _, world = room
+    fake, driver = base_factory(Pose2D(2.0, 4.0, 0.0), world)
+    safety = SafetyMonitor(driver, extend_s=0.3).start()
+    try:
+        safety.set_velocity(0.2, 0.0)
+        fake.set_cliff(0x02)
+        assert wait_until(lambda: fake.commanded[0] < 0)
+        assert safety.trips[-1].kind == "cliff"
+        fake.set_cliff(0)
+        assert wait_until(lambda: fake.commanded == (0, 0) and not safety.active)
+    finally:
+        safety.stop()
