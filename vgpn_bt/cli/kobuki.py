@@ -23,6 +23,8 @@ def register(subparsers) -> None:
     decode.add_argument("hex", nargs="+", metavar="HEX", help="bytes in hex (spaces allowed)")
     sim = add_command(group, "sim", handler=sim_command, help="run the fake Kobuki on a pty")
     sim.add_argument("--duration", type=float, default=None, help="stop after this many seconds")
+    sim.add_argument("--firmware", default="1.2.0", help="firmware version it reports (X.Y.Z)")
+    sim.add_argument("--slip", type=float, default=0.0, help="wheel slip fraction, 0..0.9")
     monitor = add_command(
         group, "monitor", handler=monitor_command, help="watch a base: state, events, pose"
     )
@@ -96,7 +98,14 @@ def decode_command(args: argparse.Namespace) -> CommandResult:
 def sim_command(args: argparse.Namespace) -> CommandResult:
     from drivers.kobuki.fake_firmware import FakeKobuki
 
-    fake = FakeKobuki().start()
+    if not re.fullmatch(r"\d{1,3}\.\d{1,3}\.\d{1,3}", args.firmware):
+        raise BadInput(f"--firmware {args.firmware!r}: expected MAJOR.MINOR.PATCH, e.g. 1.2.0")
+    if not 0.0 <= args.slip <= 0.9:
+        raise BadInput(f"--slip {args.slip}: expected a fraction 0..0.9")
+    firmware = tuple(int(part) for part in args.firmware.split("."))
+    if max(firmware) > 255:
+        raise BadInput(f"--firmware {args.firmware!r}: each part must be 0..255")
+    fake = FakeKobuki(firmware_version=firmware, slip=args.slip).start()
     try:
         if args.json:
             print(json.dumps({"port": fake.port, "pty": fake.slave_name}), flush=True)

@@ -104,3 +104,15 @@ def test_sim_prints_the_port_and_serves_frames():
     finally:
         process.wait(timeout=10)
     assert process.returncode == 0
+
+
+def test_monitor_refuses_incompatible_firmware():
+    with FakeKobuki(firmware_version=(2, 0, 0)) as fake:
+        result = vgpn("kobuki", "monitor", fake.port, "--duration", "3", "--period", "0.3")
+    assert result.returncode == 1
+    assert "firmware 2.0.0" in result.stderr and fake.port in result.stderr
+
+
+def test_sim_rejects_a_bad_firmware_version():
+    result = vgpn("kobuki", "sim", "--firmware", "one.two", "--duration", "0.1")
+    assert result.returncode == 2 and "MAJOR.MINOR.PATCH" in result.stderr
