@@ -81,6 +81,10 @@ def plot_navigation(
                 Polygon(corners, closed=True, fill=False, edgecolor="tab:blue", linewidth=1.2)
             )
             axes.annotate(obj.id, obj.position, fontsize=7, color="tab:blue", ha="center")
+        if result.trace:
+            trace = np.array(result.trace)
+            axes.plot(trace[:, 0], trace[:, 1], "-", color="tab:red", linewidth=1.5, label="robot")
+            axes.plot(trace[0, 0], trace[0, 1], "o", color="tab:red", markersize=5)
         for index, plan in enumerate(result.plans):
             xy = plan.xy
             axes.plot(
@@ -89,12 +93,20 @@ def plot_navigation(
                 "--",
                 color="tab:green",
                 linewidth=1.2,
+                zorder=3,
                 label="plan" if index == 0 else None,
             )
-        if result.trace:
-            trace = np.array(result.trace)
-            axes.plot(trace[:, 0], trace[:, 1], "-", color="tab:red", linewidth=1.5, label="robot")
-            axes.plot(trace[0, 0], trace[0, 1], "o", color="tab:red", markersize=5)
+        shifted = [p.goal for p in result.plans if p.goal.distance_to(p.requested_goal) > 1e-6]
+        if shifted:
+            axes.plot(
+                shifted[-1].x,
+                shifted[-1].y,
+                "P",
+                color="tab:green",
+                markersize=8,
+                label="goal moved to free cell",
+                zorder=4,
+            )
         goal = result.goal
         axes.plot(
             goal.x, goal.y, "*", color="gold", markeredgecolor="k", markersize=14, label="goal"

@@ -480,7 +480,8 @@ class NavigationService:
         pose = self.pose()
         job.result.trace.append((pose.x, pose.y, pose.theta))
         odom = self.base.odometry()
-        if odom.stamp > 0 and now - odom.stamp > self.config.odometry_timeout_s:
+        last_odometry = odom.stamp if odom.stamp > 0 else job.started
+        if now - last_odometry > self.config.odometry_timeout_s:
             self._finish("aborted", "no_odometry")
             return
         if now - job.started > self.config.goal_timeout_s:
@@ -498,6 +499,9 @@ class NavigationService:
             if self.lifecycle.state != "recovering":
                 self._enter_recovery(job, first="back_up")
                 return
+        if self.safety.wheel_dropped:
+            self._finish("aborted", "wheel_drop")
+            return
         state = self.lifecycle.state
         if state == "planning":
             self._plan(job, pose)
@@ -532,6 +536,8 @@ class NavigationService:
         grid = occupancy.grid.copy()
         for x, y in self._bump_marks:
             row, col = occupancy.world_to_cell(x, y)
+            if not occupancy.in_bounds(row, col):
+                continue
             r = max(int(round(BUMP_MARK_RADIUS / occupancy.resolution)), 0)
             grid[max(row - r, 0) : row + r + 1, max(col - r, 0) : col + r + 1] = 100
         marked = OccupancyMap(
