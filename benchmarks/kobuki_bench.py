@@ -10,7 +10,8 @@ Run: ``.venv/bin/python benchmarks/kobuki_bench.py [--json] [--cpu-seconds 30] [
   CPU seconds of this process (all driver threads) / wall seconds. Target <= 2 % of one core.
 * ``latency``: set_velocity() -> the base-control bytes read by the fake in its own process
   (CLOCK_MONOTONIC is system-wide); 500 distinct commands at random phases of the frame cycle;
-  median and p99. Target p99 <= 2 ms.
+  median and p99. Target p99 <= 2 ms. Also the duration of the set_velocity() call, which
+  returns after the write: the difference is the kernel and the reading process's wake-up.
 """
 
 from __future__ import annotations
@@ -158,14 +159,17 @@ def bench_latency(samples: int = 500) -> dict:
     fake = FakeProcess(log_commands=True)
     rng = random.Random(3)
     sent: list[tuple[float, int]] = []
+    calls: list[float] = []
     try:
         with KobukiDriver(fake.port, watchdog_s=5.0) as driver:
             driver.wait_until_streaming(timeout=5.0)
             for k in range(samples):
                 speed = 100 + (k % 400)  # distinct from its neighbours
                 time.sleep(rng.uniform(0.004, 0.016))
-                sent.append((time.monotonic(), speed))
-                driver.set_velocity(speed / 1000.0, 0.0)
+                called = time.monotonic()
+                sent.append((called, speed))
+                driver.set_velocity(speed / 1000.0, 0.0)  # returns once the bytes are written
+                calls.append((time.monotonic() - called) * 1000.0)
             time.sleep(0.3)
             driver.set_velocity(0.0, 0.0)
     finally:
@@ -180,7 +184,10 @@ def bench_latency(samples: int = 500) -> dict:
         if later:
             latencies.append((min(later) - stamp) * 1000.0)
     latencies.sort()
+    calls.sort()
     return {
+        "call_median_ms": round(statistics.median(calls), 3),
+        "call_p99_ms": round(calls[int(0.99 * (len(calls) - 1))], 3),
         "samples": len(latencies),
         "median_ms": round(statistics.median(latencies), 3),
         "p99_ms": round(latencies[int(0.99 * (len(latencies) - 1))], 3),
@@ -221,7 +228,9 @@ def main(argv: list[str] | None = None) -> int:
     if "latency" in results:
         r = results["latency"]
         rows.append(("set_velocity -> bytes on the pty",
-                     f"median {r['median_ms']} ms, p99 {r['p99_ms']} ms (n={r['samples']})",
+                     f"median {r['median_ms']} ms, p99 {r['p99_ms']} ms (n={r['samples']}); "
+                     f"the set_velocity call itself: median {r['call_median_ms']} ms, "
+                     f"p99 {r['call_p99_ms']} ms",
                      "p99 <= 2 ms"))  # fmt: skip
     width = max(len(row[0]) for row in rows)
     print(f"{'benchmark':<{width}} | result | target")
