@@ -27,7 +27,7 @@ def test_identifies_and_streams(driver, fake):
 def test_odometry_follows_the_true_pose(driver, fake):
     drive_for(driver, linear=0.3, angular=0.5, seconds=1.5)
     driver.set_velocity(0.0, 0.0)
-    time.sleep(0.1)
+    time.sleep(0.3)
     odometry, true = driver.odometry(), fake.true_pose
     assert odometry.x == pytest.approx(true[0], abs=0.01)
     assert odometry.y == pytest.approx(true[1], abs=0.01)

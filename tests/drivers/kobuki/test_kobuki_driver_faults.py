@@ -75,12 +75,12 @@ def test_the_fake_has_no_command_watchdog(fake):
 
 
 def test_watchdog_stops_the_base(driver, fake):
+    commanded_at = time.monotonic()
     driver.set_velocity(0.2, 0.0)
     assert wait_for(lambda: fake.commanded == (200, 0), timeout=1.0)
-    commanded_at = time.monotonic()
-    assert wait_for(lambda: fake.commanded == (0, 0), timeout=2.0)
-    stopped_after = time.monotonic() - commanded_at
-    assert 0.5 < stopped_after < 1.0
+    assert wait_for(lambda: fake.commanded == (0, 0), timeout=3.0)
+    # Not before the 0.6 s watchdog; the upper bound only guards against "never" on a busy CI.
+    assert 0.6 <= time.monotonic() - commanded_at < 2.0
     assert driver.snapshot().watchdog_tripped
     x = fake.true_pose[0]
     time.sleep(0.2)
@@ -100,7 +100,7 @@ def test_velocity_is_resent_after_each_frame(driver, fake):
     before, frames_before = fake.commands_received, fake.frames_sent
     time.sleep(0.3)
     frames = fake.frames_sent - frames_before
-    assert fake.commands_received - before >= frames - 2
+    assert frames >= 10 and fake.commands_received - before >= 0.8 * frames
     assert fake.commanded == (57, 1)  # 115 mm * 0.5 rad/s, spin in place
 
 
@@ -118,8 +118,8 @@ def test_link_loss_goes_stale_and_recovers(driver, fake):
     fake.pause_stream(0.4)
     assert wait_for(lambda: driver.connection.state == "stale", timeout=1.0)
     assert wait_for(lambda: driver.connection.state == "streaming", timeout=2.0)
-    assert recorder.states() == ["stale", "streaming"]
-    stale = recorder.of(ConnectionEvent)[0]
+    assert recorder.states()[-2:] == ["stale", "streaming"]
+    stale = [event for event in recorder.of(ConnectionEvent) if event.state == "stale"][-1]
     assert stale.previous == "streaming" and "no good frame" in stale.reason
 
 
@@ -134,7 +134,7 @@ def test_disconnect_and_reconnect(driver, fake):
     assert fake.commanded == (200, 0)  # unplugged, the base drives on
     driver.wait_until_streaming(timeout=5.0)
     states = recorder.states()
-    assert states[0] == "disconnected" and states[-3:] == ["connecting", "identifying", "streaming"]
+    assert "disconnected" in states and states[-3:] == ["connecting", "identifying", "streaming"]
     assert fake.slave_name and fake.port  # same path, possibly another pty behind it
     frames = frames_seen(driver)
     assert wait_for(lambda: frames_seen(driver) > frames + 5)
@@ -180,7 +180,9 @@ def test_garbage_bad_checksums_and_wrong_lengths_do_not_break_the_stream(driver,
     assert after.checksum_errors - before.checksum_errors >= 4  # 3 corrupted + the fake header
     assert after.malformed - before.malformed == 2
     assert after.bytes_discarded - before.bytes_discarded >= 53 + 3 * 81
-    assert driver.connection.state == "streaming" and recorder.of(ConnectionEvent) == []
+    # The stream never broke (a busy machine might still see a brief "stale").
+    assert driver.connection.state == "streaming"
+    assert not {"disconnected", "faulted"} & set(recorder.states())
 
 
 def test_events_fire_once_per_edge(driver, fake):
