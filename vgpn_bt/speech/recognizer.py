@@ -28,6 +28,7 @@ import math
 import os
 import tempfile
 import time
+from collections import deque
 from collections.abc import Iterable, Iterator, Mapping
 from dataclasses import dataclass
 from typing import Any
@@ -83,6 +84,7 @@ class Transcript:
         end_s: speech end in stream seconds.
         endpoint_delay_s: stream time between the speech ending and the endpointer noticing.
         timed_out: no speech began within the timeout.
+        stt_cpu_ms: the CPU time of ``stt_ms`` (what it would be on an idle machine).
     """
 
     text: str
@@ -95,6 +97,7 @@ class Transcript:
     end_s: float | None = None
     endpoint_delay_s: float | None = None
     timed_out: bool = False
+    stt_cpu_ms: float = 0.0
 
     def to_json(self) -> dict[str, Any]:
         """A JSON-ready dict of every field."""
@@ -102,12 +105,20 @@ class Transcript:
 
 
 class _SpeechStream:
-    """Chunks of any size -> endpointer frames, with the stream clock and a replay buffer."""
+    """Chunks of any size -> endpointer frames, with the stream clock and a replay buffer.
 
-    def __init__(self, chunks: Iterable[bytes], endpointer: Any) -> None:
+    Each speech segment starts ``preroll_s`` before the endpointer's speech start: in noise the
+    endpointer notices a word only after its quiet onset ("s" of "stop"), which the decoder
+    needs.
+    """
+
+    def __init__(self, chunks: Iterable[bytes], endpointer: Any, *, preroll_s: float) -> None:
         self._chunks = iter(chunks)
         self.endpointer = endpointer
         self.frame_bytes = endpointer.frame_bytes
+        self.preroll_s = preroll_s
+        window_frames = int(round((endpointer_delay_s(endpointer) + preroll_s) / 0.03)) + 2
+        self._recent: deque[tuple[float, bytes]] = deque(maxlen=window_frames)
         self._buffer = b""
         self.samples_in = 0  # samples given to the endpointer so far
         self.exhausted = False
@@ -128,6 +139,7 @@ class _SpeechStream:
                     return
                 self._buffer += chunk
             frame, self._buffer = self._buffer[: self.frame_bytes], self._buffer[self.frame_bytes :]
+            self._recent.append((self.now_s, frame))
             was_in_speech = self.endpointer.in_speech
             speech = self.endpointer.process(frame)
             self.samples_in += self.frame_bytes // SAMPLE_BYTES
@@ -136,9 +148,16 @@ class _SpeechStream:
     def _emit(self, speech: bytes | None, was_in_speech: bool) -> tuple[bytes | None, float, bool]:
         if speech is None:
             return None, self.now_s, False
+        start = self.endpointer.speech_start
         if not was_in_speech:
             self.segment_frames = 0
-        stamp = self.endpointer.speech_start + self.segment_frames * self.endpointer.frame_length
+            before = [
+                f for t, f in self._recent if start - self.preroll_s - 1e-6 <= t < start - 1e-6
+            ]
+            self.segment_frames += 1
+            stamp = start - len(before) * self.endpointer.frame_length
+            return b"".join(before) + speech, stamp, not self.endpointer.in_speech
+        stamp = start + self.segment_frames * self.endpointer.frame_length
         self.segment_frames += 1
         return speech, stamp, not self.endpointer.in_speech
 
@@ -171,6 +190,7 @@ class SpeechRecognizer:
         endpointer_ratio: fraction of that window that must be speech (or silence) to switch.
         speech_timeout_s: after waking, give up when no speech starts within this many seconds.
         max_command_s: cut a command that runs longer than this.
+        preroll_s: audio from before the endpointer's speech start given to the decoders.
 
     Raises:
         MissingPronunciation: a grammar or wake word with no pronunciation (named).
@@ -190,6 +210,7 @@ class SpeechRecognizer:
         endpointer_ratio: float = 0.9,
         speech_timeout_s: float = 5.0,
         max_command_s: float = 10.0,
+        preroll_s: float = 0.3,
     ) -> None:
         import pocketsphinx
 
@@ -202,6 +223,7 @@ class SpeechRecognizer:
         self.endpointer_ratio = endpointer_ratio
         self.speech_timeout_s = speech_timeout_s
         self.max_command_s = max_command_s
+        self.preroll_s = preroll_s
         words = set(self.grammar.vocabulary_words) | set(self.wake_phrase.split())
         self.pronunciations = restricted_dictionary(
             words, extra_pronunciations=extra_pronunciations
@@ -229,12 +251,20 @@ class SpeechRecognizer:
 
     # ---- streams ----
 
-    def reset(self) -> None:
-        """Forget the current stream (endpointer state, replay audio, channel normalisation)."""
+    def reset(self, *, normalisation: bool = True) -> None:
+        """Forget the current stream (endpointer state and replay audio).
+
+        Args:
+            normalisation: also restore the start values of the cepstral mean normalisation,
+                which otherwise keeps adapting to the room and microphone. Restoring makes a
+                result independent of what was heard before; keeping it is what a robot
+                listening all day does (and is more accurate in steady noise).
+        """
         self._stream = None
         self._stream_key = None
-        for decoder, cmn in self._initial_cmn:
-            decoder.set_cmn(cmn)
+        if normalisation:
+            for decoder, cmn in self._initial_cmn:
+                decoder.set_cmn(cmn)
 
     def _stream_for(self, chunks: Iterable[bytes]) -> _SpeechStream:
         # The same iterable passed again continues the same stream (wake, then command).
@@ -244,7 +274,7 @@ class SpeechRecognizer:
                 ratio=self.endpointer_ratio,
                 sample_rate=SAMPLE_RATE,
             )
-            self._stream = _SpeechStream(chunks, endpointer)
+            self._stream = _SpeechStream(chunks, endpointer, preroll_s=self.preroll_s)
             self._stream_key = chunks
         return self._stream
 
@@ -372,6 +402,7 @@ class SpeechRecognizer:
         self, decoders: list[Any], stream: _SpeechStream, started_at: float, *, too_long: bool
     ) -> Transcript:
         began = time.perf_counter()
+        began_cpu = time.thread_time()
         for decoder in decoders:
             decoder.end_utt()
         text = _hyp_text(self._decoder)
@@ -389,6 +420,7 @@ class SpeechRecognizer:
             ok=error is None,
             error=error,
             stt_ms=round((time.perf_counter() - began) * 1000.0, 2),
+            stt_cpu_ms=round((time.thread_time() - began_cpu) * 1000.0, 2),
             lm_text=lm_text,
             margin=None if margin is None else round(margin, 3),
             start_s=round(started_at, 3),
@@ -406,13 +438,20 @@ class SpeechRecognizer:
             return f"{NOT_UNDERSTOOD}: that was not a command{heard}"
         return None
 
-    def transcribe(self, chunks: Iterable[bytes], *, wake: bool = True) -> Transcript:
+    def transcribe(
+        self, chunks: Iterable[bytes], *, wake: bool = True, fresh: bool = True
+    ) -> Transcript:
         """Convenience: (optionally) wait for the wake word, then recognise one command.
+
+        Args:
+            chunks: the audio.
+            wake: wait for the wake phrase first.
+            fresh: start from the initial channel normalisation (see :meth:`reset`).
 
         Returns:
             The transcript; ``error`` starts with "no wake" when the phrase was never heard.
         """
-        self.reset()
+        self.reset(normalisation=fresh)
         if wake and self.wait_for_wake(chunks) is None:
             return Transcript(
                 text="", ok=False, error=f"no wake: {self.wake_phrase!r} not heard", stt_ms=0.0
@@ -420,7 +459,12 @@ class SpeechRecognizer:
         try:
             return self.recognize_command(chunks)
         finally:
-            self.reset()
+            self.reset(normalisation=False)
+
+
+def endpointer_delay_s(endpointer: Any) -> float:
+    """How far the endpointer's output lags its input (its window), in seconds."""
+    return float(getattr(endpointer, "window", 0.3))
 
 
 def _timeout(timeout_s: float) -> Transcript:
@@ -451,6 +495,7 @@ def _acoustic_per_frame(decoder: Any) -> float:
 
 
 def _general_decoder(pocketsphinx: Any) -> Any:
-    # The default en-us language model and full dictionary, with its flat-lexicon rescoring pass
-    # on: without it the acoustic margin separates in- from out-of-grammar speech much worse.
-    return pocketsphinx.Decoder(loglevel="FATAL")
+    # The default en-us language model and full dictionary, without the flat-lexicon rescoring
+    # pass: that pass runs after the end of speech and cost 0.1-0.2 s per command, and the
+    # rejection (margin plus "both heard the same") separates as well without it.
+    return pocketsphinx.Decoder(fwdflat=False, loglevel="FATAL")
