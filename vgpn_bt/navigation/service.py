@@ -49,8 +49,13 @@ log = logging.getLogger(__name__)
 
 ORIGIN = Pose2D(0.0, 0.0, 0.0)
 BUMP_MARK_RADIUS = 0.05
-# Where each bumper touches, as an angle from the heading (the Kobuki's three bumper segments).
-BUMPER_ANGLES = {"left": math.radians(45.0), "centre": 0.0, "right": math.radians(-45.0)}
+# The arc each bumper segment covers, as angles from the heading (degrees): a press is marked
+# along the whole arc, since the switch does not say where along it the contact is.
+BUMPER_ARCS = {
+    "left": (30.0, 50.0, 70.0),
+    "centre": (-20.0, 0.0, 20.0),
+    "right": (-70.0, -50.0, -30.0),
+}
 
 
 @dataclass
@@ -59,7 +64,8 @@ class NavigationResult:
 
     Args:
         goal_id: the id ``send_goal``/``turn_by``/``move_by`` returned.
-        kind: "goal", "turn_by" or "move_by".
+        kind: "goal", "turn_by", "move_by", or a recovery run by ``recover()`` ("back_up",
+            "spin", "wait").
         goal: the requested pose (motions: the pose they aim at).
         status: the lifecycle state at the end.
         reason: why: "arrived", "canceled", "preempted", "goal_unreachable", "start_blocked",
@@ -135,6 +141,9 @@ class NavigationConfig:
         goal_timeout_s: a goal taking longer is aborted.
         odometry_timeout_s: odometry older than this aborts the goal.
         check_yaw: whether goals must reach their heading (per goal overridable).
+        auto_recovery: on a bump, a collision ahead or no progress, run the recoveries and
+            replan inside the service; False aborts with the reason instead, so that a tree
+            can run its own recovery subtree (``recover(name)``, then ``replan()``).
     """
 
     rate_hz: float = 20.0
@@ -143,6 +152,7 @@ class NavigationConfig:
     goal_timeout_s: float = 180.0
     odometry_timeout_s: float = 0.5
     check_yaw: bool = True
+    auto_recovery: bool = True
 
 
 class NavigationService:
@@ -206,6 +216,7 @@ class NavigationService:
         self._next_id = 1
         self._done = threading.Condition(self._lock)
         self._plot_queue: list[NavigationResult] = []
+        self._check_yaw_of: dict[int, bool] = {}
         self._static_occupancy = costmap.occupancy
         self._bump_marks: list[tuple[float, float]] = []
         self.loop_stats = LoopStats()
@@ -316,6 +327,35 @@ class NavigationService:
         motion = MoveBy(distance, costmap=self.costmap, config=self.motion_config)
         return self._submit(kind="move_by", goal=goal, motion=motion, check_yaw=False)
 
+    def recover(self, name: str) -> int:
+        """Run one recovery now: ``back_up``, ``spin`` or ``wait``. Returns the goal id.
+
+        Raises:
+            KeyError: unknown recovery name.
+        """
+        motion = make_recovery(
+            name,
+            config=self.recovery_config,
+            costmap=self.costmap,
+            motion_config=self.motion_config,
+        )
+        here = self.pose()
+        return self._submit(kind=name, goal=here, motion=motion, check_yaw=False)
+
+    def replan(self) -> int:
+        """Send the last navigation goal again (after a recovery). Returns the new goal id.
+
+        Raises:
+            RuntimeError: no navigation goal was sent yet.
+        """
+        with self._lock:
+            goals = [r for r in self._results.values() if r.kind == "goal"]
+            if not goals:
+                raise RuntimeError("replan: no navigation goal was sent yet")
+            last = goals[-1]
+            check_yaw = self._check_yaw_of.get(last.goal_id, self.config.check_yaw)
+        return self.send_goal(last.goal, check_yaw=check_yaw)
+
     def cancel(self) -> bool:
         """Cancel the running goal (the base stops). Returns False when none was running."""
         with self._lock:
@@ -370,6 +410,7 @@ class NavigationService:
                 result=result, check_yaw=check_yaw, started=time.monotonic(), motion=motion
             )
             self._results[goal_id] = result
+            self._check_yaw_of[goal_id] = check_yaw
             self.goal_checker.reset()
             self.progress_checker.reset()
             self.controller.reset()
@@ -497,7 +538,7 @@ class NavigationService:
                 self._finish("aborted", reason)
                 return
             if self.lifecycle.state != "recovering":
-                self._enter_recovery(job, first="back_up")
+                self._enter_recovery(job, reason=reason, first="back_up")
                 return
         if self.safety.wheel_dropped:
             self._finish("aborted", "wheel_drop")
@@ -518,11 +559,12 @@ class NavigationService:
 
         Nav2 would see it with a sensor layer; the Kobuki's only sensor for it is the bumper.
         """
-        angle = pose.theta + BUMPER_ANGLES.get(side, 0.0)
         reach = self.costmap.config.robot_radius + self.costmap.resolution
-        self._bump_marks.append(
-            (pose.x + reach * math.cos(angle), pose.y + reach * math.sin(angle))
-        )
+        for degrees in BUMPER_ARCS.get(side, (0.0,)):
+            angle = pose.theta + math.radians(degrees)
+            self._bump_marks.append(
+                (pose.x + reach * math.cos(angle), pose.y + reach * math.sin(angle))
+            )
         self._rebuild_costmap()
 
     def clear_bump_marks(self) -> None:
@@ -555,7 +597,7 @@ class NavigationService:
         except PlanningError as error:
             log.warning("planning failed: %s", error)
             if error.reason == "start_blocked":
-                self._enter_recovery(job, first="back_up")
+                self._enter_recovery(job, reason=error.reason, first="back_up")
             else:
                 self._finish("aborted", error.reason)
             return
@@ -573,7 +615,7 @@ class NavigationService:
             return
         if not self.progress_checker.check(pose, now):
             log.warning("no progress for %.0f s", self.progress_checker.movement_time_allowance)
-            self._enter_recovery(job)
+            self._enter_recovery(job, reason="no_progress")
             return
         try:
             command = self.controller.compute(
@@ -586,7 +628,7 @@ class NavigationService:
         except CollisionAhead as error:
             log.warning("%s", error)
             self.safety.set_velocity(0.0, 0.0)
-            self._enter_recovery(job)
+            self._enter_recovery(job, reason="collision_ahead")
             return
         self.safety.set_velocity(command.linear, command.angular)
 
@@ -606,8 +648,11 @@ class NavigationService:
             return
         self.safety.set_velocity(*command)
 
-    def _enter_recovery(self, job: _Job, *, first: str | None = None) -> None:
+    def _enter_recovery(self, job: _Job, *, reason: str, first: str | None = None) -> None:
         self.safety.set_velocity(0.0, 0.0)
+        if not self.config.auto_recovery:
+            self._finish("aborted", reason)
+            return
         if len(job.result.recoveries) >= self.recovery_config.max_recoveries:
             self._finish("aborted", "recoveries_exhausted")
             return

@@ -223,3 +223,36 @@ def test_safety_monitor_backs_off_from_a_cliff(room, base_factory):
         assert wait_until(lambda: fake.commanded == (0, 0) and not safety.active)
     finally:
         safety.stop()
+
+
+@pytest.mark.timeout(90)
+def test_tree_owned_recovery_abort_recover_replan(room, base_factory):
+    """With auto_recovery off the service reports the bump; the caller recovers and replans."""
+    from vgpn_bt.navigation.service import NavigationConfig
+
+    costmap, world = room
+    grid = world.grid.copy()
+    r, c = world.world_to_cell(2.0, 4.0)
+    grid[r - 2 : r + 2, c - 2 : c + 2] = 100
+    start = Pose2D(1.4, 4.0, 0.0)
+    fake, driver = base_factory(start, OccupancyMap.from_grid(grid, resolution=RES))
+    config = NavigationConfig(auto_recovery=False)
+    with NavigationService(driver, costmap, initial_pose=start, config=config) as nav:
+        first = nav.send_goal(Pose2D(2.7, 4.0, 0.0))
+        assert nav.wait(timeout=30) == "aborted"
+        assert nav.result_of(first).reason == "bumped"
+        assert nav.result_of(first).recoveries == []
+        before = true_pose(fake)
+        backed = nav.recover("back_up")
+        assert nav.wait(timeout=20) == "succeeded"
+        assert nav.result_of(backed).kind == "back_up"
+        assert true_pose(fake).distance_to(before) > 0.1  # the safety back-off + the back-up
+        again = nav.replan()
+        assert nav.result_of(again).goal == nav.result_of(first).goal
+        assert wait_until(lambda: nav.status == "following", timeout=5.0)
+        # The new plan keeps clear of what the bumper found.
+        plan = nav.result_of(again).plans[0]
+        assert min(np.hypot(plan.xy[:, 0] - 2.0, plan.xy[:, 1] - 4.0)) > 0.25
+        assert nav.cancel()
+        with pytest.raises(KeyError):
+            nav.recover("dance")
