@@ -4,9 +4,10 @@ Run: ``.venv/bin/python benchmarks/sim_bench.py [--json] [--frames N]``
 
 For every bundled scenario (its room, furniture, walls and person, posed for its first turn) it
 times :meth:`SimCamera.grab` (one 640x480 colour + depth render) with the base moving (a new pose
-every frame: everything is drawn) and standing still (the room is reused, only the person is
-drawn), and :meth:`SimCamera.true_people`; then the first synthesis of one utterance (flite) and
-a cached one. The target (issue 8): a frame well under ~100 ms on a 2-core CPU.
+every frame: everything is drawn), with the base still while the person changes pose (the room
+is reused, the person drawn), and with nothing changed (the last images are copied); and
+:meth:`SimCamera.true_people`; then the first synthesis of one utterance (flite) and a cached
+one. The target (issue 8): a frame well under ~100 ms on a 2-core CPU.
 """
 
 from __future__ import annotations
@@ -39,14 +40,19 @@ def bench_scenario(path, frames: int) -> dict:
     pose = [x, y, theta]
     world.camera.base_pose = lambda: tuple(pose)
     world.camera.grab()  # warm: builds the per-pixel ray table
-    moving, still, people = [], [], []
+    moving, posed, still, people = [], [], [], []
     for i in range(frames):
         pose[2] = theta + 0.002 * (i + 1)  # a new pose: the whole scene is drawn
         start = time.perf_counter()
         world.camera.grab()
         moving.append((time.perf_counter() - start) * 1000.0)
+        if world.person is not None:  # the same camera pose, the person moves: redrawn
+            world.person.point_at((x + 1.0 + 0.01 * i, y - 1.0))
         start = time.perf_counter()
-        world.camera.grab()  # the same pose: only the person is drawn
+        world.camera.grab()
+        posed.append((time.perf_counter() - start) * 1000.0)
+        start = time.perf_counter()
+        world.camera.grab()  # nothing changed: the last images again
         still.append((time.perf_counter() - start) * 1000.0)
         start = time.perf_counter()
         world.camera.true_people()
@@ -57,6 +63,7 @@ def bench_scenario(path, frames: int) -> dict:
         "capsules": sum(len(p.capsules()) for p in world.renderer.people),
         "render_ms_median": statistics.median(moving),
         "render_ms_p95": percentile(moving, 0.95),
+        "person_render_ms_median": statistics.median(posed),
         "still_render_ms_median": statistics.median(still),
         "true_people_ms_median": statistics.median(people),
     }
@@ -95,11 +102,12 @@ def main() -> int:
         print(json.dumps(result, indent=2))
         return 0
     print(f"{'scenario':16s} {'boxes':>5s} {'caps':>4s} {'moving med':>10s} {'p95':>7s} "
-          f"{'still med':>9s} {'people':>7s}")
+          f"{'person med':>10s} {'same med':>8s} {'people':>7s}")
     for r in rows:
         print(f"{r['scenario']:16s} {r['boxes']:5d} {r['capsules']:4d} "
               f"{r['render_ms_median']:8.1f}ms {r['render_ms_p95']:5.1f}ms "
-              f"{r['still_render_ms_median']:7.1f}ms {r['true_people_ms_median']:5.2f}ms")
+              f"{r['person_render_ms_median']:8.1f}ms {r['still_render_ms_median']:6.1f}ms "
+              f"{r['true_people_ms_median']:5.2f}ms")
     print(f"moving render, median over scenarios: {result['render_ms_median_overall']:.1f} ms "
           f"(target < {TARGET_MS:.0f} ms; {result['cpus']} CPUs, "
           f"load {result['load_average']:.1f})")

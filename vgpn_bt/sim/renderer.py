@@ -48,7 +48,8 @@ class SceneRenderer:
         boxes: furniture and walls (fixed: the floor and boxes seen from an unchanged camera
             pose are drawn once and reused).
         people: the people; their capsules are read at every render, so a new pointing pose
-            shows in the next frame.
+            shows in the next frame (an unchanged camera and unchanged bodies give the last
+            images again, copied).
         max_depth_m: hits farther than this read 0 in the depth image (the Xtion gives up at
             about 8 m).
         min_depth_m: hits nearer than this read 0 (the Xtion's minimum range).
@@ -71,6 +72,7 @@ class SceneRenderer:
         self.floor_tile_m = float(floor_tile_m)
         self._rays: dict[Intrinsics, tuple[np.ndarray, np.ndarray, np.ndarray]] = {}
         self._static: tuple[tuple, np.ndarray, np.ndarray] | None = None
+        self._last: tuple[tuple, np.ndarray, np.ndarray] | None = None
 
     def render(
         self,
@@ -97,17 +99,21 @@ class SceneRenderer:
         if T.shape != (4, 4) or not np.allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6):
             raise RenderError(f"T_map_camera must be a 4x4 rigid transform, got {T!r}")
         view = _View(T, intrinsics, *self._camera_rays(intrinsics))
-        zbuf, colour = self._static_layer(view)
-        for person in self.people:
-            for capsule in person.capsules():
-                self._draw_capsule(capsule, view, zbuf, colour)
-        valid = (zbuf >= self.min_depth_m) & (zbuf <= self.max_depth_m)
-        zbuf[~valid] = 0.0
-        zbuf *= 1000.0
-        zbuf += 0.5
+        bodies = tuple(tuple(person.capsules()) for person in self.people)
+        key = (view.intrinsics, T.tobytes(), bodies)
+        if self._last is None or self._last[0] != key:
+            zbuf, colour = self._static_layer(view)
+            for body in bodies:
+                for capsule in body:
+                    self._draw_capsule(capsule, view, zbuf, colour)
+            valid = (zbuf >= self.min_depth_m) & (zbuf <= self.max_depth_m)
+            zbuf[~valid] = 0.0
+            zbuf *= 1000.0
+            zbuf += 0.5
+            self._last = (key, colour, zbuf.astype(np.uint16))
         return RgbdFrame(
-            rgb=colour,
-            depth_mm=zbuf.astype(np.uint16),
+            rgb=self._last[1].copy(),
+            depth_mm=self._last[2].copy(),
             intrinsics=intrinsics,
             timestamp_us=timestamp_us,
             frame_index=frame_index,

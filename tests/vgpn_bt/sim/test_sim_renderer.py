@@ -163,3 +163,14 @@ def test_reusing_the_room_between_frames_never_shows_a_stale_view():
     fresh = SceneRenderer(boxes=renderer.boxes, people=[person]).render(here, INTRINSICS)
     assert not np.array_equal(pointing.depth_mm, first.depth_mm)
     assert np.array_equal(pointing.depth_mm, fresh.depth_mm)
+
+
+def test_an_unchanged_scene_gives_equal_but_separate_images():
+    renderer = SceneRenderer(people=[person_in_front()])
+    first = renderer.render(level_camera(), INTRINSICS, frame_index=1)
+    second = renderer.render(level_camera(), INTRINSICS, frame_index=2)
+    assert np.array_equal(first.depth_mm, second.depth_mm)
+    first.depth_mm[:] = 0  # a consumer scribbling on its frame does not reach the next one
+    third = renderer.render(level_camera(), INTRINSICS, frame_index=3)
+    assert np.array_equal(third.depth_mm, second.depth_mm)
+    assert second.frame_index == 2
