@@ -7,6 +7,8 @@ from pathlib import Path
 
 import pytest
 import yaml
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
 
 from vgpn_bt.sim.scenario import (
     ScenarioError,
@@ -146,3 +148,40 @@ def test_unknown_object_ids_are_named_with_the_turn(tmp_path):
     scenario = load_scenario(write(tmp_path, doc))
     with pytest.raises(ScenarioError, match=r"turns\[0\]\.point_at: no object 'giraffe_1'"):
         check_object_ids(scenario, frozenset({"door_1", "table_1"}))
+
+
+_KEYS = ["world", "robot", "pose", "person", "position", "height", "yaw", "turns", "say",
+         "point_at", "arm", "pointing_error_deg", "expect", "object", "point", "canonical",
+         "prompt", "tolerance_m", "name", "description"]
+_WORLD = str(DATA / "worlds" / "scene1.yaml")
+_LEAVES = st.one_of(
+    st.none(), st.booleans(), st.integers(-5, 5), st.floats(allow_nan=True),
+    st.sampled_from(["left", "right", "chair_1", "go there", "", _WORLD]),
+)
+_DOCS = st.recursive(
+    _LEAVES,
+    lambda inner: st.one_of(st.lists(inner, max_size=4),
+                            st.dictionaries(st.sampled_from(_KEYS), inner, max_size=5)),
+    max_leaves=20,
+)
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(doc=_DOCS)
+def test_any_document_is_either_a_scenario_or_a_scenario_error(doc):
+    try:
+        scenario_from_dict(doc, path="fuzz.yaml")
+    except ScenarioError as error:
+        assert str(error).startswith("fuzz.yaml")
+
+
+@settings(max_examples=300, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(turns=_DOCS, person=_DOCS)
+def test_any_turns_and_person_under_a_valid_header_are_checked(turns, person):
+    doc = {**base(), "turns": turns, "person": person}
+    try:
+        scenario = scenario_from_dict(doc, path="fuzz.yaml")
+    except ScenarioError as error:
+        assert str(error).startswith("fuzz.yaml")
+    else:
+        assert all(turn.say for turn in scenario.turns)
