@@ -191,6 +191,8 @@ class SpeechRecognizer:
         speech_timeout_s: after waking, give up when no speech starts within this many seconds.
         max_command_s: cut a command that runs longer than this.
         preroll_s: audio from before the endpointer's speech start given to the decoders.
+        min_speech_s: speech segments shorter than this are ignored (clicks, the tail of the
+            wake phrase).
 
     Raises:
         MissingPronunciation: a grammar or wake word with no pronunciation (named).
@@ -211,6 +213,7 @@ class SpeechRecognizer:
         speech_timeout_s: float = 5.0,
         max_command_s: float = 10.0,
         preroll_s: float = 0.3,
+        min_speech_s: float = 0.15,
     ) -> None:
         import pocketsphinx
 
@@ -224,6 +227,7 @@ class SpeechRecognizer:
         self.speech_timeout_s = speech_timeout_s
         self.max_command_s = max_command_s
         self.preroll_s = preroll_s
+        self.min_speech_s = min_speech_s
         words = set(self.grammar.vocabulary_words) | set(self.wake_phrase.split())
         self.pronunciations = restricted_dictionary(
             words, extra_pronunciations=extra_pronunciations
@@ -299,17 +303,16 @@ class SpeechRecognizer:
         segment: list[bytes] = []
         segment_start = 0.0
         for speech, stamp, ended in stream.frames():
-            if speech is None:
-                continue
-            if not segment:
-                segment_start = stamp
-                decoder.start_utt()
-            segment.append(speech)
-            decoder.process_raw(speech, full_utt=False)
-            if decoder.hyp() is not None:
-                decoder.end_utt()
-                return self._woke(stream, segment, segment_start, ended)
-            if ended:
+            if speech:
+                if not segment:
+                    segment_start = stamp
+                    decoder.start_utt()
+                segment.append(speech)
+                decoder.process_raw(speech, full_utt=False)
+                if decoder.hyp() is not None:
+                    decoder.end_utt()
+                    return self._woke(stream, segment, segment_start, ended)
+            if ended and segment:
                 decoder.end_utt()
                 segment = []
         return None
@@ -360,7 +363,7 @@ class SpeechRecognizer:
         from_replay = bool(replay)
         for speech, stamp, ended in stream.frames():
             if started_at is None:
-                if speech is None:
+                if not speech:
                     if stream.now_s >= deadline:
                         return _timeout(timeout_s)
                     continue
@@ -373,8 +376,8 @@ class SpeechRecognizer:
             too_long = stamp - started_at >= self.max_command_s
             if ended or too_long:
                 result = self._finish(decoders, stream, started_at, too_long=too_long)
-                if from_replay and not result.text:
-                    # Only the pause after the wake phrase: wait for the command itself.
+                if (from_replay and not result.text) or _too_short(result, self.min_speech_s):
+                    # The pause after the wake phrase, or a click: wait for the command itself.
                     started_at = None
                     continue
                 return result
@@ -432,6 +435,8 @@ class SpeechRecognizer:
         heard = f" (heard {lm_text!r})" if lm_text else ""
         if not text:
             return f"{NOT_UNDERSTOOD}: no command in the grammar fits{heard}"
+        if self._general is not None and not lm_text:
+            return f"{NOT_UNDERSTOOD}: {text!r} came from no recognisable words"
         if not self.grammar.matches(text):
             return f"{NOT_UNDERSTOOD}: {text!r} is an incomplete command{heard}"
         if margin is not None and margin > self.reject_margin and lm_text != text:
@@ -465,6 +470,12 @@ class SpeechRecognizer:
 def endpointer_delay_s(endpointer: Any) -> float:
     """How far the endpointer's output lags its input (its window), in seconds."""
     return float(getattr(endpointer, "window", 0.3))
+
+
+def _too_short(transcript: Transcript, min_speech_s: float) -> bool:
+    if transcript.start_s is None or transcript.end_s is None:
+        return False
+    return transcript.end_s - transcript.start_s < min_speech_s
 
 
 def _timeout(timeout_s: float) -> Transcript:

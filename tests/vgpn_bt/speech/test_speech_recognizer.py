@@ -236,3 +236,25 @@ def test_an_extra_pronunciation_makes_a_custom_wake_phrase(speak):
     transcript = recognizer.transcribe(PcmSource(pcm), wake=True)
 
     assert transcript.text == "stop" and transcript.ok
+
+
+def test_audio_that_ends_mid_speech_is_handled(recognizer, speak):
+    cut = speak("the weather is nice today and the sun is shining")[:-4000]
+    recognizer.reset()
+    assert recognizer.wait_for_wake(PcmSource(silence(0.3) + cut)) is None
+
+    transcript = recognizer.transcribe(PcmSource(silence(0.3) + cut), wake=False)
+    assert not transcript.ok and transcript.error.startswith(("not understood", "no speech"))
+
+
+def test_a_click_after_the_wake_phrase_is_not_a_command(recognizer, speak):
+    click = (b"\xff\x7f\x01\x80" * 400) + silence(0.01)  # 0.1 s full-scale square wave
+    pcm = silence(1.0) + speak("hey robot") + silence(1.0) + click + silence(1.0)
+    pcm += speak("turn left") + silence(1.0)
+    source = PcmSource(pcm)
+    recognizer.reset()
+
+    assert recognizer.wait_for_wake(source) is not None
+    transcript = recognizer.recognize_command(source)
+
+    assert transcript.text == "turn left" and transcript.ok
