@@ -354,7 +354,7 @@ class TreeHarness:
         return py_trees.display.unicode_tree(self.tree.root, show_status=True)
 
     def shutdown(self) -> None:
-        self.tree.interrupt()
+        self.tree.root.stop(Status.INVALID)
         self.tree.shutdown()
         self.executor.shutdown()
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import threading
 from collections.abc import Callable
 from typing import Any
@@ -20,6 +21,8 @@ from vgpn_bt.behaviours.ports import InputPort, OutputPort, Param
 from vgpn_bt.behaviours.workers import WorkerLeaf
 
 Status = py_trees.common.Status
+# Standard logging (stderr), never py_trees' console logger, which prints to stdout.
+logger = logging.getLogger(__name__)
 
 #: Spoken when a failure reason has no catalogue entry, so the robot never fails silently.
 FALLBACK_PROMPT = "Sorry, something went wrong."
@@ -138,7 +141,7 @@ class Say(WorkerLeaf):
         try:
             return self.prompts.text(key, **fields)
         except KeyError:
-            self.logger.warning(f"no prompt {key!r} in the catalogue")
+            logger.warning("%s: no prompt %r in the catalogue", self.name, key)
             return FALLBACK_PROMPT
 
     def finish(self, result: Any) -> py_trees.common.Status:

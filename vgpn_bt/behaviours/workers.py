@@ -9,6 +9,7 @@ decides exactly on which tick a job completes.
 
 from __future__ import annotations
 
+import logging
 import threading
 import time
 from collections.abc import Callable
@@ -18,6 +19,9 @@ from typing import Any
 import py_trees
 
 from vgpn_bt.behaviours.ports import Leaf
+
+# Standard logging (stderr), never py_trees' console logger, which prints to stdout.
+logger = logging.getLogger(__name__)
 
 
 class WouldBlock(Exception):  # noqa: N818 - a signal, not an error
@@ -114,7 +118,7 @@ class WorkerLeaf(Leaf):
 
     def failed(self, error: BaseException) -> py_trees.common.Status:
         self.feedback_message = f"{type(error).__name__}: {error}"
-        self.logger.warning(self.feedback_message)
+        logger.warning("%s: %s", self.name, self.feedback_message)
         return py_trees.common.Status.FAILURE
 
     def on_cancel(self) -> None:

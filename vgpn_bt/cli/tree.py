@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import math
 from pathlib import Path
 
 from vgpn_bt.cli import BadInput, CommandFailed, CommandResult, add_command, add_group
@@ -107,6 +108,13 @@ def model_command(args: argparse.Namespace) -> CommandResult:
     return CommandResult(payload={"updated": changed}, text=text)
 
 
+def _json_default(param) -> object:
+    """A parameter's default for JSON: NaN ("take it from the blackboard") becomes null."""
+    if param.required or (isinstance(param.default, float) and math.isnan(param.default)):
+        return None
+    return param.default
+
+
 def nodes_command(args: argparse.Namespace) -> CommandResult:
     from vgpn_bt.behaviours.nodes import build_registry
 
@@ -116,7 +124,7 @@ def nodes_command(args: argparse.Namespace) -> CommandResult:
         ports = [{"name": p.name, "direction": p.direction, "key": p.key,
                   "description": p.description} for p in node_type.ports]
         params = [{"name": p.name, "type": p.type.__name__, "required": p.required,
-                   "default": None if p.required else p.default, "description": p.description}
+                   "default": _json_default(p), "description": p.description}
                   for p in node_type.params]
         nodes.append({"tag": node_type.tag, "kind": node_type.kind,
                       "description": node_type.description, "ports": ports, "params": params})

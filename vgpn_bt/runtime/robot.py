@@ -19,7 +19,7 @@ from vgpn_bt.runtime.health import DebouncedHealth, base_streaming
 from vgpn_bt.runtime.localization import ServiceLocalization
 from vgpn_bt.runtime.mode import RobotMode
 from vgpn_bt.runtime.runner import TreeRunner
-from vgpn_bt.runtime.speech_input import ListenerSpeechInput
+from vgpn_bt.runtime.speech_input import ListenerSpeechInput, hearing_vocabulary
 from vgpn_bt.world.frames import Pose2D
 
 logger = logging.getLogger(__name__)
@@ -93,7 +93,7 @@ def run_robot(config: RobotConfig, *, snapshot_path: str | None = None,
         navigation = NavigationService(base, costmap, initial_pose=Pose2D(*config.initial_pose),
                                        objects=semantic_map.objects).start()
         stack.callback(navigation.stop)
-        recognizer_options: dict[str, Any] = {"vocabulary": vocabulary,
+        recognizer_options: dict[str, Any] = {"vocabulary": hearing_vocabulary(vocabulary),
                                               "wake_phrase": config.wake_phrase}
         if config.wake_threshold is not None:
             recognizer_options["wake_threshold"] = config.wake_threshold

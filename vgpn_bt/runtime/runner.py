@@ -196,7 +196,9 @@ class TreeRunner:
                 services.navigation.cancel()
             except Exception:  # noqa: BLE001
                 logger.exception("could not cancel navigation")
-        self.tree.interrupt()
+        # Stopping the root terminates every running node with INVALID: goals are cancelled
+        # and worker jobs get their cancel event (a job blocked on the world returns).
+        self.tree.root.stop(py_trees.common.Status.INVALID)
         self.tree.shutdown()
         if services.executor is not None:
             services.executor.shutdown(wait=False, cancel_futures=True)

@@ -28,7 +28,12 @@ from vgpn_bt.runtime.health import base_streaming
 from vgpn_bt.runtime.localization import ServiceLocalization
 from vgpn_bt.runtime.mode import RobotMode
 from vgpn_bt.runtime.runner import TreeRunner
-from vgpn_bt.runtime.speech_input import ListenerSpeechInput, QueuedAudio, TextSpeechInput
+from vgpn_bt.runtime.speech_input import (
+    ListenerSpeechInput,
+    QueuedAudio,
+    TextSpeechInput,
+    hearing_vocabulary,
+)
 from vgpn_bt.world.frames import Pose2D
 
 logger = logging.getLogger(__name__)
@@ -271,7 +276,7 @@ def run_scenario(
             from vgpn_bt.speech.recognizer import SpeechRecognizer
 
             feed = QueuedAudio()
-            listener = Listener(feed, SpeechRecognizer(vocabulary=vocabulary))
+            listener = Listener(feed, SpeechRecognizer(vocabulary=hearing_vocabulary(vocabulary)))
             listener.start()
             speech = ListenerSpeechInput(listener)
         prompts = PromptCatalogue.load()

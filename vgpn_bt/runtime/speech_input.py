@@ -24,6 +24,19 @@ SAMPLE_RATE = 16000
 _POLL_S = 0.05
 
 
+def hearing_vocabulary(world: Any) -> Any:
+    """What the recogniser's grammar can hear: the world's words plus the household default.
+
+    A grammar of only this room's objects turns "go to that giraffe" into the nearest word it
+    has ("go to that shelf") and the robot would drive off; with the common household words as
+    well, a thing that is not here is heard as itself (or as another absent thing) and the
+    parser, which knows only this room, says "Sorry, I can't find a ... here".
+    """
+    from vgpn_bt.language.vocabulary import Vocabulary
+
+    return world.merged(Vocabulary.default())
+
+
 class TextSpeechInput:
     """Utterances as text: the wake word is "heard" when an utterance arrives."""
 

@@ -122,3 +122,20 @@ def test_summarise_keeps_snapshots_small():
     assert summarise(list(range(20))) == "list[20]"
     assert summarise(float("nan")) == "nan"
     assert summarise(Pose2D(1.0, 2.0, 0.5)) == {"x": 1.0, "y": 2.0, "theta": 0.5}
+
+
+def test_shutdown_cancels_a_job_blocked_on_the_world(tmp_path):
+    from vgpn_bt.runtime.speech_input import TextSpeechInput
+
+    py_trees.blackboard.Blackboard.clear()
+    executor = ThreadPoolExecutor(max_workers=1)
+    services = Services(executor=executor, speech=TextSpeechInput(), mode=RobotMode())
+    text = '<root><BehaviorTree ID="T"><WaitForWakeWord name="wake"/></BehaviorTree></root>'
+    runner = TreeRunner(load_tree(tmp_path / "t.xml", build_registry(services), text=text),
+                        services=services, rate_hz=50.0)
+    runner.setup()
+    runner.run(until=lambda: runner.count >= 3)
+    job = runner.loaded.node("wake")
+    assert job.status == py_trees.common.Status.INVALID
+    executor.shutdown(wait=True)  # returns: the blocked wait saw its cancel event
+    py_trees.blackboard.Blackboard.clear()
