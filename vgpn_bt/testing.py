@@ -27,8 +27,9 @@ import py_trees
 
 from vgpn_bt.behaviours.loader import LoadedTree, load_tree
 from vgpn_bt.behaviours.nodes import build_registry
-from vgpn_bt.behaviours.services import Services, Transcript
+from vgpn_bt.behaviours.services import Services
 from vgpn_bt.behaviours.workers import ManualExecutor, WouldBlock
+from vgpn_bt.speech.recognizer import Transcript
 from vgpn_bt.world.frames import Pose2D
 
 Status = py_trees.common.Status
@@ -78,7 +79,7 @@ class ScriptedSpeech:
         self.heard.append(text)
         if text is None:
             return Transcript(text="", ok=False, error="not understood", stt_ms=self.stt_ms)
-        return Transcript(text=text, ok=True, stt_ms=self.stt_ms)
+        return Transcript(text=text, ok=True, error=None, stt_ms=self.stt_ms)
 
 
 class RecordingSpeaker:

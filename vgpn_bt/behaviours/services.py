@@ -7,8 +7,9 @@ ticked.
 
 Service shapes (agreed interfaces, /tmp/vgpn-interfaces.md):
 
-* ``speech``: a :class:`SpeechInput` - ``wait_for_wake(cancel) -> bool`` and
-  ``listen(cancel) -> Transcript`` (``text``, ``ok``, ``error``, ``stt_ms``); both block until the
+* ``speech``: ``wait_for_wake(cancel) -> bool`` and ``listen(cancel) -> Transcript``
+  (``vgpn_bt.speech.recognizer.Transcript``: ``text``, ``ok``, ``error``, ``stt_ms``,
+  ``timed_out``; see :mod:`vgpn_bt.runtime.speech_input`); both block until the
   world answers or ``cancel`` is set.
 * ``parser``: ``vgpn_bt.language.parser.CommandParser`` (``parse(text) -> ParseResult``).
 * ``speaker``: ``say(text)`` (``vgpn_bt.speech.tts.Speaker``); ``prompts``: ``text(key, **fields)``.
@@ -28,25 +29,9 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass, field, fields
-from typing import Any, Protocol
+from typing import Any
 
 import numpy as np
-
-
-@dataclass(frozen=True)
-class Transcript:
-    """What the speech input heard (mirrors ``vgpn_bt.speech.recognizer.Transcript``)."""
-
-    text: str
-    ok: bool
-    error: str | None = None
-    stt_ms: float = 0.0
-
-
-class SpeechInput(Protocol):
-    def wait_for_wake(self, cancel: Any) -> bool: ...
-
-    def listen(self, cancel: Any) -> Any: ...
 
 
 @dataclass

@@ -90,6 +90,7 @@ class ListenForCommand(WorkerLeaf):
         if not result.ok or not result.text.strip():
             write_failure(self, "not_understood")
             self.feedback_message = f"not heard: {result.error}"
+            logger.info("%s: %s", self.name, self.feedback_message)
             return Status.FAILURE
         self.feedback_message = repr(result.text)
         return Status.SUCCESS

@@ -17,7 +17,7 @@ import time
 from collections.abc import Iterable, Iterator
 from typing import Any
 
-from vgpn_bt.behaviours.services import Transcript
+from vgpn_bt.speech.recognizer import Transcript
 
 CHUNK_SAMPLES = 512
 SAMPLE_RATE = 16000
@@ -124,6 +124,7 @@ class ListenerSpeechInput:
             if event is None or event.kind == "woke":
                 continue
             if event.kind == "stopped":
-                return Transcript(text="", ok=False, error=f"listener stopped: {event.error}")
+                return Transcript(text="", ok=False, error=f"listener stopped: {event.error}",
+                                  stt_ms=0.0)
             return event.transcript
-        return Transcript(text="", ok=False, error="cancelled")
+        return Transcript(text="", ok=False, error="cancelled", stt_ms=0.0)

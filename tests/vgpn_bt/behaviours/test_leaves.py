@@ -8,8 +8,8 @@ import pytest
 
 from drivers.kobuki.events import BumperEvent, CliffEvent, WheelDropEvent
 from vgpn_bt import decision
-from vgpn_bt.behaviours.services import Transcript
 from vgpn_bt.language.instruction import Instruction
+from vgpn_bt.speech.recognizer import Transcript
 from vgpn_bt.testing import PointingScene, ScriptedSpeech
 from vgpn_bt.world.frames import Pose2D
 
@@ -349,7 +349,7 @@ def test_a_worker_job_is_cancelled_when_preempted(leaf_tree):
             return True
 
         def listen(self, cancel):
-            return Transcript(text="stop", ok=True)
+            return Transcript(text="stop", ok=True, error=None, stt_ms=0.0)
 
     harness = leaf_tree('<WaitForWakeWord name="wake"/>', speech=Listening())
     harness.hold_jobs = True
