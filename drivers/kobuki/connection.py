@@ -13,9 +13,7 @@ race; the state, not the caller, decides).
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
-from transitions.extensions import LockedMachine
+from drivers.lifecycle import Lifecycle
 
 STATES = ("disconnected", "connecting", "identifying", "streaming", "stale", "faulted")
 
@@ -35,30 +33,9 @@ _TRANSITIONS = [
 ]
 
 
-class ConnectionLifecycle:
-    """The model: ``.state`` is the current state name; triggers are methods (``lost(reason=...)``).
+class ConnectionLifecycle(Lifecycle):
+    """The Kobuki link: ``.state`` is one of STATES; triggers are methods (``lost(reason=...)``)."""
 
-    Args:
-        on_change: called as ``on_change(previous, state, reason)`` after every state change.
-    """
-
-    state: str
-
-    def __init__(self, *, on_change: Callable[[str, str, str], None] | None = None) -> None:
-        self._on_change = on_change
-        self.reason = ""
-        self.machine = LockedMachine(
-            model=self,
-            states=list(STATES),
-            transitions=_TRANSITIONS,
-            initial="disconnected",
-            send_event=True,
-            after_state_change="_changed",
-            auto_transitions=False,
-            ignore_invalid_triggers=True,
-        )
-
-    def _changed(self, event) -> None:
-        self.reason = event.kwargs.get("reason", "")
-        if self._on_change is not None:
-            self._on_change(event.transition.source, event.transition.dest, self.reason)
+    STATES = STATES
+    TRANSITIONS = _TRANSITIONS
+    INITIAL = "disconnected"

@@ -16,7 +16,7 @@ send a goal in ``initialise()``, map succeeded/aborted/canceled to SUCCESS/FAILU
 
 from __future__ import annotations
 
-from transitions.extensions import LockedMachine
+from drivers.lifecycle import Lifecycle
 
 STATES = ("idle", "planning", "following", "recovering", "succeeded", "aborted", "canceled")
 TERMINAL = frozenset({"succeeded", "aborted", "canceled"})
@@ -34,26 +34,13 @@ TRANSITIONS = [
 ]
 
 
-class GoalLifecycle:
-    """The model object; ``state`` is one of STATES.
+class GoalLifecycle(Lifecycle):
+    """The model object; ``state`` is one of STATES. An inapplicable trigger raises (a bug)."""
 
-    Args:
-        on_change: called ``(previous, state)`` after every transition.
-    """
-
-    state: str
-
-    def __init__(self, on_change=None) -> None:
-        self._on_change = on_change
-        self.machine = LockedMachine(
-            model=self,
-            states=list(STATES),
-            transitions=TRANSITIONS,
-            initial="idle",
-            auto_transitions=False,
-            send_event=True,
-            after_state_change="_changed",
-        )
+    STATES = STATES
+    TRANSITIONS = TRANSITIONS
+    INITIAL = "idle"
+    IGNORE_INVALID_TRIGGERS = False
 
     @property
     def terminal(self) -> bool:
@@ -64,7 +51,3 @@ class GoalLifecycle:
     def running(self) -> bool:
         """planning, following or recovering."""
         return self.state in ACTIVE
-
-    def _changed(self, event) -> None:
-        if self._on_change is not None:
-            self._on_change(event.transition.source, event.transition.dest)

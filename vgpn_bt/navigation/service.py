@@ -421,7 +421,7 @@ class NavigationService:
         self._wake.set()
         return goal_id
 
-    def _on_state_change(self, previous: str, state: str) -> None:
+    def _on_state_change(self, previous: str, state: str, reason: str) -> None:
         log.info("navigation: %s -> %s", previous, state)
         with self._lock:
             if self._job is not None:
