@@ -310,7 +310,7 @@ class TreeHarness:
         Raises:
             AssertionError: it did not end within ``max_ticks``.
         """
-        start = self.value("/interaction/id", 0)
+        finished_before = self.value("/interaction/done")
         for count in range(1, max_ticks + 1):
             self.tick()
             navigation = self.services.navigation
@@ -318,8 +318,8 @@ class TreeHarness:
                 navigation.status == "following"
             ):
                 navigation.succeed()
-            current = self.value("/interaction/id", 0)
-            if current > start and self.value("/interaction/done") == current:
+            done = self.value("/interaction/done")
+            if done is not None and done != finished_before:
                 return count
         raise AssertionError(
             f"the interaction did not end in {max_ticks} ticks:\n{self.render()}"
