@@ -14,11 +14,11 @@ A JSGF search forces any speech into some sentence of the grammar ("what time is
    out of the grammar, the general model finds words that fit the sound much better than the
    grammar's forced sentence: its acoustic log-likelihood per frame is higher by more than
    ``reject_margin``. When both passes heard the same words the sentence is accepted whatever
-   the margin. Measured on 50 flite commands and 48 non-commands: in-grammar commands stay below
-   +0.55 (those above +0.3 were all heard alike by both passes); half of the non-commands fail
-   check 1, and most of the rest land at +0.3 ... +4.5, but some that share the command words
-   ("open the window" -> "go to the window") stay low and get through. The benchmark reports
-   the rejection rate; the rate is not 100 %.
+   the margin; when the general model heard no words at all, it is rejected. Measured on flite
+   voices: in-grammar commands stay below about +0.55 (those above +0.3 were heard alike by both
+   passes); half of the non-commands fail check 1 and most of the rest land at +0.3 ... +4.5,
+   but some that share the command words ("open the window" -> "go to the window") stay low and
+   get through. ``benchmarks/speech_bench.py`` reports the rate: about 90 %, not 100 %.
 """
 
 from __future__ import annotations
@@ -112,13 +112,16 @@ class _SpeechStream:
     needs.
     """
 
-    def __init__(self, chunks: Iterable[bytes], endpointer: Any, *, preroll_s: float) -> None:
+    def __init__(
+        self, chunks: Iterable[bytes], endpointer: Any, *, window_s: float, preroll_s: float
+    ) -> None:
         self._chunks = iter(chunks)
         self.endpointer = endpointer
         self.frame_bytes = endpointer.frame_bytes
         self.preroll_s = preroll_s
-        window_frames = int(round((endpointer_delay_s(endpointer) + preroll_s) / 0.03)) + 2
-        self._recent: deque[tuple[float, bytes]] = deque(maxlen=window_frames)
+        # The endpointer's output lags its input by its window: keep that plus the pre-roll.
+        history = int(round((window_s + preroll_s) / endpointer.frame_length)) + 2
+        self._recent: deque[tuple[float, bytes]] = deque(maxlen=history)
         self._buffer = b""
         self.samples_in = 0  # samples given to the endpointer so far
         self.exhausted = False
@@ -169,8 +172,8 @@ class _SpeechStream:
         speech = self.endpointer.end_stream(tail)
         self.samples_in += self.frame_bytes // SAMPLE_BYTES
         if speech is not None:
-            stamp, ended = self._emit(speech, was_in_speech)[1], True
-            yield speech, stamp, ended
+            speech, stamp, _ = self._emit(speech, was_in_speech)
+            yield speech, stamp, True
         elif was_in_speech:
             yield b"", self.now_s, True
 
@@ -278,7 +281,9 @@ class SpeechRecognizer:
                 ratio=self.endpointer_ratio,
                 sample_rate=SAMPLE_RATE,
             )
-            self._stream = _SpeechStream(chunks, endpointer, preroll_s=self.preroll_s)
+            self._stream = _SpeechStream(
+                chunks, endpointer, window_s=self.endpointer_window, preroll_s=self.preroll_s
+            )
             self._stream_key = chunks
         return self._stream
 
@@ -465,11 +470,6 @@ class SpeechRecognizer:
             return self.recognize_command(chunks)
         finally:
             self.reset(normalisation=False)
-
-
-def endpointer_delay_s(endpointer: Any) -> float:
-    """How far the endpointer's output lags its input (its window), in seconds."""
-    return float(getattr(endpointer, "window", 0.3))
 
 
 def _too_short(transcript: Transcript, min_speech_s: float) -> bool:
