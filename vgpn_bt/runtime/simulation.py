@@ -256,6 +256,7 @@ def run_scenario(
     executor = ThreadPoolExecutor(max_workers=4, thread_name_prefix="vgpn-worker")
     navigation = None
     listener = None
+    feed: Any = None
     try:
         driver.start()
         driver.wait_until_streaming(timeout=5.0)
@@ -270,7 +271,7 @@ def run_scenario(
         localization = ServiceLocalization(navigation.pose)
         if text:
             speech: Any = TextSpeechInput()
-            feed: Any = speech
+            feed = speech
         else:
             from vgpn_bt.speech.listener import Listener
             from vgpn_bt.speech.recognizer import SpeechRecognizer
@@ -325,6 +326,7 @@ def run_scenario(
         result = {"interactions": director.records}
     finally:
         if listener is not None:
+            feed.close()
             listener.stop()
         if navigation is not None:
             navigation.stop()

@@ -3,8 +3,7 @@
 * :class:`ListenerSpeechInput` - the real path: the speech listener's events (wake word, then
   a command) from a 16 kHz stream (the microphone, or the simulated user's synthesised voice).
 * :class:`TextSpeechInput` - ``--text``: the utterance goes straight to the parser.
-* :class:`QueuedAudio` - an audio stream fed utterance by utterance (the simulator's user),
-  silent in between, at the pace of a real microphone.
+* :class:`QueuedAudio` - an audio stream fed utterance by utterance (the simulator's user).
 
 Both inputs block until the world answers or the leaf's cancel event is set.
 """
@@ -19,8 +18,6 @@ from typing import Any
 
 from vgpn_bt.speech.recognizer import Transcript
 
-CHUNK_SAMPLES = 512
-SAMPLE_RATE = 16000
 _POLL_S = 0.05
 
 
@@ -63,29 +60,32 @@ class TextSpeechInput:
 
 
 class QueuedAudio:
-    """An endless 16 kHz int16 stream: queued utterances, silence between them.
+    """A 16 kHz int16 stream made of the queued utterances, back to back.
 
-    Silence is paced like a live microphone (one chunk per chunk duration); utterance audio is
-    delivered as fast as it is read.
+    Each utterance carries its own leading and trailing silence (the simulated user's WAV);
+    between utterances the stream waits instead of producing silence, so the recogniser sees
+    exactly the same samples in every run (a live microphone would pace silence by the clock,
+    and where the endpointer's windows fall would then vary from run to run).
     """
 
-    def __init__(self, *, chunk_samples: int = CHUNK_SAMPLES) -> None:
-        self._queue: queue.Queue[list[bytes]] = queue.Queue()
-        self._silence = bytes(2 * chunk_samples)
-        self._chunk_s = chunk_samples / SAMPLE_RATE
+    _END = None
+
+    def __init__(self) -> None:
+        self._queue: queue.Queue[list[bytes] | None] = queue.Queue()
 
     def play(self, chunks: Iterable[bytes]) -> None:
         """Queue one utterance's audio."""
         self._queue.put(list(chunks))
 
+    def close(self) -> None:
+        """End the stream (the reader's iteration stops)."""
+        self._queue.put(self._END)
+
     def __iter__(self) -> Iterator[bytes]:
         while True:
-            try:
-                utterance = self._queue.get_nowait()
-            except queue.Empty:
-                time.sleep(self._chunk_s)
-                yield self._silence
-                continue
+            utterance = self._queue.get()
+            if utterance is self._END:
+                return
             yield from utterance
 
 
