@@ -12,7 +12,7 @@ models: bootstrap
 	@$(BIN)/vgpn models fetch
 
 demo: bootstrap models
-	$(BIN)/vgpn kobuki demo
+	$(BIN)/vgpn demo
 
 test: lint pytest
 
