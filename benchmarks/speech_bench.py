@@ -375,11 +375,70 @@ def _targets(rows: list[dict]) -> list[str]:
     return lines
 
 
+def wake_sweep(thresholds: tuple[float, ...], *, quick: bool) -> list[dict]:
+    """Wake hits and false wakes per threshold, clean and noisy, every voice (no second pass)."""
+    rows = []
+    speech: dict[tuple[str, str], bytes] = {}
+
+    def said(text: str, voice: Voice) -> bytes:
+        if (text, voice.name) not in speech:
+            speech[(text, voice.name)] = synthesize(text, voice)
+        return speech[(text, voice.name)]
+
+    commands = COMMANDS[::3] if quick else COMMANDS
+    for threshold in thresholds:
+        recognizer = SpeechRecognizer(wake_threshold=threshold, second_pass=False)
+        for noisy in (False, True):
+            hits = files = fires = 0
+            seconds = 0.0
+            for voice in VOICES:
+                phrase = said("hey robot", voice)
+                _, end = speech_bounds(phrase)
+                for index, command in enumerate(commands):
+                    pcm = silence(1.0) + phrase + silence(0.4) + said(command, voice)
+                    pcm += silence(1.0)
+                    if noisy:
+                        pcm = add_white_noise(pcm, snr_db=NOISY_SNR_DB, seed=200 + index)
+                    recognizer.reset()
+                    wake = recognizer.wait_for_wake(PcmSource(pcm))
+                    files += 1
+                    hits += wake is not None and abs(wake.end_s - (1.0 + end)) < 0.3
+                pcm = b"".join(said(t, voice) + silence(0.6) for t in PROSE)
+                if noisy:
+                    pcm = add_white_noise(pcm, snr_db=NOISY_SNR_DB, seed=300)
+                seconds += len(pcm) / (2 * SAMPLE_RATE)
+                source = PcmSource(pcm)
+                recognizer.reset()
+                while recognizer.wait_for_wake(source) is not None:
+                    fires += 1
+            rows.append({"threshold": threshold, "noise": "20 dB" if noisy else "clean",
+                         "hits": f"{hits}/{files}", "false_wakes": fires,
+                         "prose_min": round(seconds / 60, 1),
+                         "per_hour": round(fires / (seconds / 3600), 1)})  # fmt: skip
+            print(f"done: threshold {threshold:g} {rows[-1]['noise']}", file=sys.stderr)
+    return rows
+
+
 def main() -> int:
     options = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     options.add_argument("--json", action="store_true", help="print one JSON object")
     options.add_argument("--quick", action="store_true", help="a third of the sentences")
+    options.add_argument(
+        "--wake-sweep", action="store_true", help="only wake hits / false wakes per threshold"
+    )
     args = options.parse_args()
+    if args.wake_sweep:
+        rows = wake_sweep((1e-30, 1e-35, 1e-40, 1e-45), quick=args.quick)
+        if args.json:
+            json.dump({"wake_sweep": rows}, sys.stdout, indent=1)
+            print()
+            return 0
+        print("| threshold | audio | wake hits | false wakes | prose min | per hour |")
+        print("|---|---|---|---|---|---|")
+        for r in rows:
+            print(f"| {r['threshold']:g} | {r['noise']} | {r['hits']} | {r['false_wakes']} | "
+                  f"{r['prose_min']} | {r['per_hour']} |")  # fmt: skip
+        return 0
     bench = Bench(quick=args.quick)
     began = time.perf_counter()
     rows = []

@@ -325,10 +325,13 @@ class SpeechRecognizer:
     def _woke(
         self, stream: _SpeechStream, segment: list[bytes], segment_start: float, ended: bool
     ) -> WakeEvent:
-        words = [s for s in self._decoder.seg() if not s.word.startswith("<")]
-        start_frame = words[0].start_frame if words else 0
-        end_frame = words[-1].end_frame + 1 if words else 0
+        words = [s for s in self._decoder.seg() or () if not s.word.startswith("<")]
         audio = b"".join(segment)
+        fed_frames = len(audio) // (SAMPLE_BYTES * int(_FRAME_S * SAMPLE_RATE))
+        # Without a segmentation (it can be empty after end_utt), the phrase ends where the
+        # audio fed so far ends: nothing after it is replayed.
+        start_frame = words[0].start_frame if words else 0
+        end_frame = words[-1].end_frame + 1 if words else fed_frames
         if not ended:
             stream.replay = audio[int(end_frame * _FRAME_S * SAMPLE_RATE) * SAMPLE_BYTES :]
         event = WakeEvent(
