@@ -16,9 +16,7 @@ from their own threads.
 
 from __future__ import annotations
 
-from collections.abc import Callable
-
-from transitions.extensions import LockedMachine
+from drivers.lifecycle import Lifecycle
 
 STATES = ("booting", "ready", "interacting", "navigating", "estop", "fault", "shutdown")
 _ACTIVE = ["ready", "interacting", "navigating"]
@@ -36,30 +34,17 @@ TRANSITIONS = [
 ]
 
 
-class RobotMode:
+class RobotMode(Lifecycle):
     """The model: ``.state`` is the mode; triggers are methods; ``may_<trigger>()`` asks first.
 
+    A trigger that does not apply raises ``transitions.MachineError``: a leaf asking for motion
+    from estop is a bug to see, not to skip.
+
     Args:
-        on_change: called as ``on_change(previous, mode)`` after each change.
+        on_change: called as ``on_change(previous, mode, reason)`` after each change.
     """
 
-    state: str
-
-    def __init__(self, *, on_change: Callable[[str, str], None] | None = None) -> None:
-        self._on_change = on_change
-        self.history: list[tuple[str, str]] = []
-        self.machine = LockedMachine(
-            model=self,
-            states=list(STATES),
-            transitions=TRANSITIONS,
-            initial="booting",
-            auto_transitions=False,
-            send_event=True,
-            after_state_change="_changed",
-        )
-
-    def _changed(self, event) -> None:
-        change = (event.transition.source, event.transition.dest)
-        self.history.append(change)
-        if self._on_change is not None:
-            self._on_change(*change)
+    STATES = STATES
+    TRANSITIONS = TRANSITIONS
+    INITIAL = "booting"
+    IGNORE_INVALID_TRIGGERS = False

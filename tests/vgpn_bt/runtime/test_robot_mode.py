@@ -8,7 +8,7 @@ from vgpn_bt.runtime.mode import STATES, RobotMode
 
 def test_the_whole_lifecycle():
     changes = []
-    mode = RobotMode(on_change=lambda before, after: changes.append((before, after)))
+    mode = RobotMode(on_change=lambda before, after, reason: changes.append((before, after)))
     assert mode.state == "booting"
     for trigger in ("start", "interact", "navigate", "arrive", "idle", "navigate", "estop",
                     "clear", "fail", "recover", "shutdown"):
@@ -19,7 +19,7 @@ def test_the_whole_lifecycle():
         ("navigating", "estop"), ("estop", "ready"), ("ready", "fault"), ("fault", "ready"),
         ("ready", "shutdown"),
     ]
-    assert mode.history == changes
+    assert [(before, after) for before, after, _ in mode.history] == changes
 
 
 def test_no_motion_from_estop_or_fault_and_nothing_after_shutdown():
