@@ -7,6 +7,7 @@ import shutil
 from pathlib import Path
 
 from vgpn_bt.cli import BadInput, CommandFailed, CommandResult, add_command
+from vgpn_bt.cli.vocabulary_options import add_vocabulary_options, vocabulary_from_args
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -25,13 +26,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     listen.add_argument(
         "--threshold", type=float, default=None, help="keyphrase threshold (default 1e-40)"
     )
-    words = listen.add_mutually_exclusive_group()
-    words.add_argument(
-        "--world", metavar="SEMANTIC_MAP", help="take the object words from a semantic map YAML"
-    )
-    words.add_argument(
-        "--vocabulary", metavar="FILE", help="a YAML file with categories: and attributes: lists"
-    )
+    add_vocabulary_options(listen)
 
     say = add_command(subparsers, "say", handler=say_command, help="speak a text with espeak-ng")
     say.add_argument("text", nargs="+", help="what to say")
@@ -55,7 +50,7 @@ def listen_command(args: argparse.Namespace) -> CommandResult:
         source = WavFileSource(args.wav)
     except AudioFormatError as error:
         raise BadInput(str(error)) from error
-    vocabulary = _vocabulary(args)
+    vocabulary = vocabulary_from_args(args)
     try:
         recognizer = SpeechRecognizer(
             vocabulary=vocabulary,
@@ -123,21 +118,3 @@ def say_command(args: argparse.Namespace) -> CommandResult:
                "played": spoken.played, "duration_s": round(spoken.duration_s, 3)}  # fmt: skip
     shown = "played" if spoken.played else "not played (no sound device)"
     return CommandResult(payload=payload, text=f"{spoken.text!r}: {shown}", ok=True)
-
-
-def _vocabulary(args: argparse.Namespace):
-    from vgpn_bt.language.vocabulary import Vocabulary, VocabularyError
-
-    if args.vocabulary:
-        try:
-            return Vocabulary.load(args.vocabulary)
-        except VocabularyError as error:
-            raise BadInput(str(error)) from error
-    if args.world:
-        from vgpn_bt.world.semantic_map import load_semantic_map
-
-        try:
-            return load_semantic_map(args.world).vocabulary()
-        except Exception as error:  # SemanticMapError and unreadable files alike
-            raise BadInput(f"{args.world}: {error}") from error
-    return None
