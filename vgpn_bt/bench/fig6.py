@@ -150,7 +150,8 @@ def _judge(record: Any, user: UserProfile, gesture: int, intended: str, say: str
     return {
         "user": user.name, "gesture": gesture, "say": say, "intended": intended,
         "error_deg": [round(math.degrees(e), 2) for e in error], "outcome": record.outcome,
-        "chosen": record.target_object, "target_xy": where, "floor_point": record.floor_point,
+        "chosen": record.target_object, "rule": record.rule, "target_xy": where,
+        "floor_point": record.floor_point,
         "pointing_used": record.pointing_used, "prompts": record.prompts,
         "distance_m": None if math.isinf(distance) else round(distance, 3),
         "success": success, "score": score(distance),

@@ -253,6 +253,7 @@ class TryRecord:
     pointing_used: bool
     pointing_attempts: int
     target_object: str | None
+    rule: str | None
     target_xy: tuple[float, float] | None
     floor_point: tuple[float, float] | None
     prompts: list[str]
@@ -596,6 +597,7 @@ class BenchRig:
             pointing_used=bool(_bb("/pointing/used", False)),
             pointing_attempts=sw.count("pose"),
             target_object=getattr(target, "object_id", None),
+            rule=getattr(target, "rule", None),
             target_xy=None if target is None else (float(target.x), float(target.y)),
             floor_point=None if pointing is None else tuple(float(v) for v in
                                                             pointing.floor_point),
