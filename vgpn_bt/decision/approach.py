@@ -4,6 +4,11 @@ An approach pose is a free pose at ``standoff`` metres from the object's footpri
 object's centre, that the robot can reach on the costmap (in the robot's connected free region)
 and from which the object is in plain view (no lethal cell between them). Among those, the one
 nearest the robot wins (nearest the given ``prefer`` point without a robot pose).
+
+A floor point is its own approach pose when the robot fits there: its whole footprint clear of
+lethal cells (measured to the cells' edges, not their centres, with a margin for where the base
+actually stops) and in the robot's connected region. Otherwise the nearest pose that fits,
+facing the point, within ``point_tolerance``.
 """
 
 from __future__ import annotations
@@ -25,7 +30,10 @@ class ApproachConfig:
     Args:
         standoff: distance (m) from the object's footprint edge to the robot's centre.
         person_standoff: distance (m) from the person's position to the robot's centre.
-        point_tolerance: how far (m) a floor-point goal may move to a free cell.
+        point_tolerance: how far (m) a floor-point goal may move to where the robot fits.
+        point_clearance_margin: clearance (m) beyond the footprint radius that a floor-point
+            goal keeps from obstacles: the base stops within the goal checker's xy tolerance
+            of the goal, possibly on the obstacle's side.
         samples: candidate poses tried around an object.
         standoff_slack: extra distances tried (multiples of standoff) if the first ring is full.
     """
@@ -33,6 +41,7 @@ class ApproachConfig:
     standoff: float = 0.45
     person_standoff: float = 0.8
     point_tolerance: float = 0.5
+    point_clearance_margin: float = 0.05
     samples: int = 72
     standoff_slack: tuple[float, ...] = (1.0, 1.5, 2.0)
 
@@ -172,23 +181,91 @@ def approach_point(
     robot: Pose2D | None = None,
     config: ApproachConfig = ApproachConfig(),
 ) -> Pose2D | None:
-    """The floor point itself, or the nearest free reachable cell within tolerance.
+    """The floor point itself when the robot fits there, else the nearest pose where it fits.
 
-    The heading is the direction of travel from the robot (0 without a robot pose).
+    The robot fits where its footprint (the costmap's robot radius plus
+    ``config.point_clearance_margin``) is clear of every lethal cell and inside the map, in
+    the robot's connected free region (any connected region without a robot pose).
+
+    Args:
+        point: the floor point (x, y) in the map.
+        costmap: checks the fit and reachability (None: the point is taken as it is).
+        robot: the robot's pose.
+        config: the search radius and clearance margin.
+
+    Returns:
+        The point, heading along the travel direction from the robot (0 without a robot
+        pose); or the nearest fitting cell centre within ``config.point_tolerance``, facing the
+        point; None when nothing fits within the tolerance.
     """
     x, y = float(point[0]), float(point[1])
-    if costmap is not None:
-        region = _robot_region(costmap, robot) if robot is not None else None
-        if region == 0:
-            return None
-        if costmap.component_at(x, y) == 0 or (
-            region is not None and costmap.component_at(x, y) != region
-        ):
-            near = costmap.nearest_traversable(
-                x, y, tolerance=config.point_tolerance, component=region
-            )
-            if near is None:
-                return None
-            x, y = near
     heading = 0.0 if robot is None else math.atan2(y - robot.y, x - robot.x)
-    return Pose2D(x, y, heading)
+    if costmap is None:
+        return Pose2D(x, y, heading)
+    region = _robot_region(costmap, robot) if robot is not None else None
+    if region == 0:
+        return None
+    needed = costmap.config.robot_radius + config.point_clearance_margin
+    row, col = costmap.world_to_cell(x, y)
+    if costmap.in_bounds(row, col) and _in_region(costmap.components()[row, col], region):
+        cx, cy = costmap.cell_to_world(row, col)
+        # The clearance is the cell centre's: the point is up to half a diagonal off it.
+        clear = _footprint_clearance(costmap, np.array([row]), np.array([col]))[0]
+        if clear - math.hypot(x - cx, y - cy) >= needed:
+            return Pose2D(x, y, heading)
+    near = _nearest_fitting_cell(
+        costmap, x, y, tolerance=config.point_tolerance, clearance=needed, region=region
+    )
+    if near is None:
+        return None
+    # Never exactly the point (at most its own cell centre), so the heading is defined.
+    nx, ny = near
+    return Pose2D(nx, ny, math.atan2(y - ny, x - nx))
+
+
+def _in_region(labels: np.ndarray, region: int | None) -> np.ndarray:
+    """Labels in ``region``, or in any traversable region when None."""
+    return (labels > 0) if region is None else (labels == region)
+
+
+def _footprint_clearance(costmap: Costmap, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+    """Distance (m) from each cell centre to the nearest lethal cell's edge or the map's edge.
+
+    The costmap's clearance runs centre to centre; a lethal cell fills its square, so its
+    nearest point may be up to half a cell diagonal nearer.
+    """
+    height, width = costmap.shape
+    to_lethal = costmap.clearance[rows, cols] - costmap.resolution * math.sqrt(0.5)
+    to_edge = (
+        np.minimum(np.minimum(rows, height - 1 - rows), np.minimum(cols, width - 1 - cols)) + 0.5
+    ) * costmap.resolution
+    return np.minimum(to_lethal, to_edge)
+
+
+def _nearest_fitting_cell(
+    costmap: Costmap,
+    x: float,
+    y: float,
+    *,
+    tolerance: float,
+    clearance: float,
+    region: int | None,
+) -> tuple[float, float] | None:
+    """Centre of the nearest cell within ``tolerance`` of (x, y) with at least ``clearance``
+    (m) of footprint clearance, in ``region`` (any traversable region when None)."""
+    row, col = costmap.world_to_cell(x, y)
+    reach = int(math.ceil(tolerance / costmap.resolution)) + 1
+    r0, r1 = max(row - reach, 0), min(row + reach + 1, costmap.shape[0])
+    c0, c1 = max(col - reach, 0), min(col + reach + 1, costmap.shape[1])
+    if r0 >= r1 or c0 >= c1:
+        return None
+    rows, cols = np.mgrid[r0:r1, c0:c1]
+    centres = costmap.occupancy.cells_to_world(rows, cols)
+    distance = np.hypot(centres[..., 0] - x, centres[..., 1] - y)
+    ok = _in_region(costmap.components()[r0:r1, c0:c1], region)
+    ok &= distance <= tolerance
+    ok &= _footprint_clearance(costmap, rows, cols) >= clearance
+    if not ok.any():
+        return None
+    index = np.unravel_index(np.argmin(np.where(ok, distance, np.inf)), distance.shape)
+    return float(centres[index][0]), float(centres[index][1])
