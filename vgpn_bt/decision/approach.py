@@ -89,19 +89,16 @@ def _pick(
     robot: Pose2D | None,
     prefer: np.ndarray | None,
 ) -> Pose2D | None:
-    """The best free, reachable, in-view candidate position, facing the centre."""
-    ok = np.ones(len(candidates), dtype=bool)
-    if costmap is not None:
-        ok &= np.array([_in_view(costmap, c, t) for c, t in zip(candidates, edges, strict=True)])
-        labels = np.array([costmap.component_at(x, y) for x, y in candidates])
-        ok &= labels > 0
-        if robot is not None:
-            region = _robot_region(costmap, robot)
-            if region == 0:
-                return None
-            ok &= labels == region
-    if not ok.any():
-        return None
+    """The best free, reachable, in-view candidate position, facing the centre.
+
+    Candidates are tried nearest-first (to the robot, else to ``prefer``); the line-of-sight
+    check, the expensive one, runs only until the first candidate passes.
+    """
+    region = None
+    if costmap is not None and robot is not None:
+        region = _robot_region(costmap, robot)
+        if region == 0:
+            return None
     anchor = (
         np.array([robot.x, robot.y])
         if robot is not None
@@ -113,9 +110,14 @@ def _pick(
     if anchor is not None:
         order = np.argsort(np.hypot(*(candidates - anchor).T), kind="stable")
     for index in order:
-        if ok[index]:
-            x, y = candidates[index]
-            return Pose2D(float(x), float(y), math.atan2(centre[1] - y, centre[0] - x))
+        x, y = candidates[index]
+        if costmap is not None:
+            label = costmap.component_at(x, y)
+            if label == 0 or (region is not None and label != region):
+                continue
+            if not _in_view(costmap, candidates[index], edges[index]):
+                continue
+        return Pose2D(float(x), float(y), math.atan2(centre[1] - y, centre[0] - x))
     return None
 
 
