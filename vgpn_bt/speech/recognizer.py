@@ -41,8 +41,10 @@ from vgpn_bt.speech.grammar import CommandGrammar
 logger = logging.getLogger(__name__)
 
 DEFAULT_WAKE_PHRASE = "hey robot"
-#: The measured best trade-off for "hey robot" (100/104 clean wakes, no clean false wake).
-DEFAULT_WAKE_THRESHOLD = 1e-40
+#: The measured best trade-off for "hey robot" (``speech_bench.py --wake-sweep --quick``, four
+#: voices, 6.3 min of prose each clean and at 20 dB): 1e-35 wakes as often on clean speech as
+#: 1e-40 (30/40) with no false wake on clean prose (1e-40: 3), 23/40 vs 25/40 in noise.
+DEFAULT_WAKE_THRESHOLD = 1e-35
 DEFAULT_REJECT_MARGIN = 0.3
 NOT_UNDERSTOOD = "not understood"
 NO_SPEECH = "no speech"
