@@ -62,7 +62,7 @@ def listen_command(args: argparse.Namespace) -> CommandResult:
     recognizer.reset()
     wake = None if args.no_wake else recognizer.wait_for_wake(source)
     payload = {
-        "woke": bool(args.no_wake or wake is not None),
+        "woke": None if args.no_wake else wake is not None,  # null: no wake word was checked
         "transcript": None,
         "ok": False,
         "canonical": None,
@@ -71,7 +71,7 @@ def listen_command(args: argparse.Namespace) -> CommandResult:
         "stt": None,
         "parse": None,
     }
-    if not payload["woke"]:
+    if payload["woke"] is False:
         payload["error"] = f"no wake: {recognizer.wake_phrase!r} not heard in {args.wav}"
         return CommandResult(payload=payload, text=payload["error"], ok=False)
     transcript = recognizer.recognize_command(source)
@@ -100,7 +100,9 @@ def say_command(args: argparse.Namespace) -> CommandResult:
     """
     from vgpn_bt.speech.tts import Speaker, TtsError
 
-    text = " ".join(args.text)
+    text = " ".join(args.text).strip()
+    if not text:
+        raise BadInput("say: nothing to say (the text is empty)")
     try:
         with Speaker(voice=args.voice) as speaker:
             spoken = speaker.say(text)

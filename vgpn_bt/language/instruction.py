@@ -87,4 +87,6 @@ class Instruction:
         """The ``instruction`` object of ``vgpn parse --json``."""
         data = asdict(self)
         data["attributes"] = list(self.attributes)
+        if self.amount is not None and float(self.amount).is_integer():
+            data["amount"] = int(self.amount)  # 90, as the canonical string writes it
         return data

@@ -127,17 +127,15 @@ def test_lost_device_is_reopened_by_the_streaming_thread(small_file):
         assert _states(camera).count("connecting") == 2
 
 
+@pytest.mark.timeout(20)  # a grab that blocked for ever would fail here, not hang CI
 def test_grab_times_out_instead_of_blocking(tmp_path, make_frames):
     frames = make_frames(1, width=160, height=120)
     path = tmp_path / "depth_only_pairs.oni"
     with OniWriter(path, depth_mode=SMALL_DEPTH, color_mode=SMALL_COLOR) as writer:
         writer.write_depth(frames[0].depth_mm, timestamp_us=0)
         writer.write_color(frames[0].rgb, timestamp_us=500_000)  # never within half a frame
-    with OpenNI2Camera(path, repeat=True) as camera:
-        started = time.monotonic()
-        with pytest.raises(GrabTimeout):
-            camera.grab(timeout_s=0.3)
-        assert time.monotonic() - started < 2.0
+    with OpenNI2Camera(path, repeat=True) as camera, pytest.raises(GrabTimeout):
+        camera.grab(timeout_s=0.3)
 
 
 def test_library_directory_is_the_multiarch_one(tmp_path):

@@ -56,3 +56,16 @@ def test_to_json_lists_attributes():
     data = Instruction(action="goto", object="chair", attributes=("big", "black")).to_json()
     assert data["attributes"] == ["big", "black"]
     assert data["object"] == "chair" and data["demonstrative"] is None
+
+
+def test_to_json_writes_whole_amounts_as_integers():
+    assert (
+        Instruction(action="turn", direction="left", amount=90.0, unit="degree").to_json()["amount"]
+        == 90
+    )
+    assert (
+        Instruction(action="move", direction="forward", amount=0.5, unit="meter").to_json()[
+            "amount"
+        ]
+        == 0.5
+    )

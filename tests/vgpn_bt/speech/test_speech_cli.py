@@ -56,6 +56,7 @@ def test_listen_no_wake_on_the_human_recording(tmp_path, capsys):
     code, out = _run(capsys, "listen", str(wav), "--no-wake")
 
     assert code == 0
+    assert out["woke"] is None  # no wake word was looked for
     assert out["transcript"] == "go forward ten meters"
     assert out["canonical"] == "move(forward, 10, meter)"
 
@@ -90,3 +91,10 @@ def test_say_writes_the_wav(tmp_path, capsys):
     assert out["text"] == "Sorry, I can't see you!"
     assert out["wav"] == str(target) and target.stat().st_size > 10000
     assert isinstance(out["played"], bool)
+
+
+def test_say_nothing_is_bad_input(capsys):
+    code, out = _run(capsys, "say", " ")
+
+    assert code == 2
+    assert "empty" in out["error"]
