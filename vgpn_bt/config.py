@@ -22,7 +22,8 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
+
+from vgpn_bt.yaml_file import YamlFileError, read_yaml
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
 DEFAULT_TREE = PACKAGE_ROOT / "trees" / "vgpn.xml"
@@ -81,11 +82,9 @@ def load_config(path: str | Path) -> RobotConfig:
 
     path = Path(path)
     try:
-        doc = yaml.safe_load(path.read_text(encoding="utf-8"))
-    except OSError as error:
-        raise ConfigError(path, "-", f"cannot be read: {error.strerror}") from None
-    except yaml.YAMLError as error:
-        raise ConfigError(path, "-", f"not valid YAML: {error}") from None
+        doc = read_yaml(path)
+    except YamlFileError as error:
+        raise ConfigError(path, "-", str(error)) from None
     if not isinstance(doc, dict):
         raise ConfigError(path, "-", "the top level must be a mapping of sections")
     values: dict[str, Any] = {}

@@ -35,7 +35,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
-import yaml
+from vgpn_bt.yaml_file import YamlFileError, read_yaml
 
 ARMS = ("left", "right")
 _TOP_KEYS = frozenset({"name", "description", "world", "robot", "person", "turns"})
@@ -167,15 +167,9 @@ def load_scenario(path: str | Path) -> Scenario:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise ScenarioError(f"cannot read: {error.strerror or error}", path=path) from None
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        mark = getattr(error, "problem_mark", None)
-        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        raise ScenarioError(f"not valid YAML{where}: {error}", path=path) from None
+        doc = read_yaml(path)
+    except YamlFileError as error:
+        raise ScenarioError(str(error), path=path) from None
     return scenario_from_dict(doc, path=path)
 
 

@@ -30,6 +30,7 @@ import yaml
 from PIL import Image, UnidentifiedImageError
 
 from vgpn_bt.world.frames import Pose2D
+from vgpn_bt.yaml_file import YamlFileError, read_yaml
 
 OCCUPIED = 100
 FREE = 0
@@ -285,13 +286,9 @@ def load_occupancy_map(yaml_path: str | Path) -> OccupancyMap:
     """
     path = Path(yaml_path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise MapError(f"cannot read: {error.strerror or error}", path=path) from error
-    try:
-        doc: Any = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise MapError(f"not valid YAML: {error}", path=path) from error
+        doc: Any = read_yaml(path)
+    except YamlFileError as error:
+        raise MapError(str(error), path=path) from None
     if not isinstance(doc, dict):
         raise MapError("expected a mapping of map keys at the top level", path=path)
 

@@ -23,9 +23,9 @@ from pathlib import Path
 from typing import Any
 
 import numpy as np
-import yaml
 
 from vgpn_bt.language.vocabulary import Vocabulary
+from vgpn_bt.yaml_file import YamlFileError, read_yaml
 
 OBJECT_KEYS = frozenset({"id", "category", "attributes", "position", "size", "yaw"})
 TOP_LEVEL_KEYS = frozenset({"map", "objects", "name", "description"})
@@ -345,11 +345,7 @@ def load_semantic_map(path: str | Path) -> SemanticMap:
     """
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
-    except OSError as error:
-        raise SemanticMapError(f"cannot read: {error.strerror or error}", path=path) from error
-    try:
-        doc = yaml.safe_load(text)
-    except yaml.YAMLError as error:
-        raise SemanticMapError(f"not valid YAML: {error}", path=path) from error
+        doc = read_yaml(path)
+    except YamlFileError as error:
+        raise SemanticMapError(str(error), path=path) from None
     return semantic_map_from_dict(doc, path=path)
