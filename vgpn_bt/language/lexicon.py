@@ -103,10 +103,6 @@ class Lexicon:
             return NUMBER
         return self._classes.get(word)
 
-    def is_known(self, word: str) -> bool:
-        """True for any word of the command language other than object nouns and attributes."""
-        return self.word_class(word) is not None
-
     @classmethod
     def load(cls, path: str | Path | None = None) -> Lexicon:
         """Read a lexicon file (default: the package's ``lexicon.yaml``).

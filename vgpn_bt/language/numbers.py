@@ -49,11 +49,6 @@ _ARTICLES = ("a", "an")
 _DIGITS = re.compile(r"\d+(?:\.\d+)?")
 
 
-def is_number_word(word: str) -> bool:
-    """True for a word that starts or continues a spelled-out number."""
-    return word in _SMALL or word in _TENS or word in _SCALES or word == "half"
-
-
 def numbers_to_digits(words: Sequence[str], *, unit_words: Collection[str]) -> list[str]:
     """Replace each spelled-out number in a word list by its digits.
 
