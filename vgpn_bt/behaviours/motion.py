@@ -207,8 +207,21 @@ class NavigationResultIs(Leaf):
         return Status.SUCCESS if result in self.reasons else Status.FAILURE
 
 
+def velocity_gate(navigation: Any, base: Any) -> Any:
+    """Where a leaf's velocity commands go: the navigation's safety monitor when it has one.
+
+    The monitor drops commands while it backs the base off a hazard; a zero sent straight to
+    the driver would cut that back-off into pieces.
+    """
+    safety = getattr(navigation, "safety", None)
+    return base if safety is None else safety
+
+
 class Stop(Leaf):
-    """Cancels any goal and commands zero velocity; SUCCESS."""
+    """Cancels any goal and commands zero velocity through the safety gate; SUCCESS.
+
+    During a safety back-off the zero is dropped by the gate: the monitor owns the base.
+    """
 
     SERVICES = ("navigation", "base")
 
@@ -221,7 +234,8 @@ class Stop(Leaf):
     def update(self) -> py_trees.common.Status:
         if self.navigation is not None:
             self.navigation.cancel()
-        if self.base is not None:
-            self.base.set_velocity(0.0, 0.0)
+        gate = velocity_gate(self.navigation, self.base)
+        if gate is not None:
+            gate.set_velocity(0.0, 0.0)
         self.feedback_message = "stopped"
         return Status.SUCCESS

@@ -290,6 +290,25 @@ def test_stop_cancels_and_commands_zero(leaf_tree):
     assert harness.navigation.status == "canceled"
 
 
+def test_stop_goes_through_the_safety_gate_and_leaves_a_back_off_alone(leaf_tree):
+    from vgpn_bt.navigation.safety import SafetyMonitor
+    from vgpn_bt.testing import FakeBase, ScriptedNavigation
+
+    base = FakeBase()
+    navigation = ScriptedNavigation()
+    navigation.safety = SafetyMonitor(base, extend_s=0.0)
+    base.add_listener(navigation.safety.on_event)  # events only: no back-off thread here
+    harness = leaf_tree('<Stop name="stop"/>', base=base, navigation=navigation)
+    base.emit(BumperEvent(bumper="centre", pressed=True, stamp=0.0))
+    assert base.velocities == [(0.0, 0.0)]  # the monitor's own stop on the edge
+    harness.tick(3)
+    assert harness.status("stop") == S.SUCCESS
+    assert base.velocities == [(0.0, 0.0)], "Stop cut into the monitor's back-off"
+    base.emit(BumperEvent(bumper="centre", pressed=False, stamp=0.1))
+    harness.tick()
+    assert base.velocities == [(0.0, 0.0), (0.0, 0.0)]  # the gate is open again
+
+
 def test_robot_state_latches_hazards_and_drives_the_mode(leaf_tree):
     harness = leaf_tree('<Sequence name="s"><RobotStateToBlackboard name="state"/>'
                         '<IsSafe name="safe"/></Sequence>')

@@ -1,6 +1,7 @@
 """A bump while driving, with the real pieces: the Kobuki driver on the fake firmware's pty, the
-real navigation service on scene 1's map, the tree ticked by the harness. The base is commanded
-to stop within one tick of the bumper event reaching the tree."""
+real navigation service on scene 1's map, the tree ticked by the harness. The tree stops the
+goal on the tick the bump reaches it, and its own stop commands go through the safety gate: the
+base backs off without a forward or zero command cutting into the back-off."""
 
 import time
 from pathlib import Path
@@ -23,17 +24,23 @@ ROOT = Path(__file__).resolve().parents[3]
 S = py_trees.common.Status
 
 
-def wait_for(condition, timeout=3.0):
-    deadline = time.monotonic() + timeout
-    while time.monotonic() < deadline:
+def tick_until(harness, condition, *, max_ticks=400):
+    """Tick at about 20 Hz until ``condition()``; fails (no timing assertion) if it never holds."""
+    for _ in range(max_ticks):
+        harness.tick()
         if condition():
-            return True
-        time.sleep(0.01)
-    return False
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"still not {condition} after {max_ticks} ticks")
+
+
+def logged_commands(fake):
+    """The base-control commands the fake received since logging was switched on."""
+    return [command for _, command in list(fake.command_log)]
 
 
 @pytest.mark.timeout(60)
-def test_bump_while_moving_stops_the_base_within_one_tick():
+def test_bump_while_moving_stops_the_goal_and_backs_off_through_the_gate():
     world = load_semantic_map(ROOT / "vgpn_bt" / "sim" / "data" / "worlds" / "scene1.yaml")
     start = Pose2D(1.0, 2.5, 0.0)
     fake = FakeKobuki(pose=(start.x, start.y, start.theta)).start()
@@ -58,22 +65,29 @@ def test_bump_while_moving_stops_the_base_within_one_tick():
                 break
         assert fake.moving, "the base never started moving"
         assert harness.mode == "navigating"
-        state = harness.node("robot_state")
-        fake.set_bumper(0x02)
-        assert wait_for(lambda: len(state._events) > 0), "the bump never reached the tree"
-        harness.tick()
-        assert harness.mode == "estop"
+        fake.log_commands = True
+        at_bump = fake.true_pose
+        fake.set_bumper(0x02)  # centre: straight back
+        tick_until(harness, lambda: harness.mode == "estop")
         assert harness.status("safety/stop_base") == S.SUCCESS
         assert harness.status("interaction/act/move_by") == S.INVALID
         assert navigation.status in ("canceled", "aborted")
-        assert wait_for(lambda: fake.commanded == (0, 0), timeout=0.2)
-        at_stop = fake.true_pose
-        time.sleep(0.3)
-        assert fake.true_pose[0] < at_stop[0] + 0.01  # it did not go on forward
-        assert not fake.moving or fake.commanded[0] <= 0
+        # Hold the bumper while the tree keeps ticking its SafetyStop branch.
+        tick_until(harness, lambda: sum(c.speed < 0 for c in logged_commands(fake)) >= 20)
+        held = logged_commands(fake)
         fake.set_bumper(0)
-        assert wait_for(lambda: harness.tick() is not None and harness.mode == "ready",
-                        timeout=5.0)
+        tick_until(harness, lambda: harness.mode == "ready" and fake.commanded == (0, 0))
+        speeds = [command.speed for command in held]
+        first_zero = speeds.index(0)
+        first_reverse = next(i for i, speed in enumerate(speeds) if speed < 0)
+        assert all(speed <= 0 for speed in speeds[first_zero:]), f"forward after the bump: {speeds}"
+        assert all(speed < 0 for speed in speeds[first_reverse:]), \
+            f"the back-off was cut by other commands: {speeds}"
+        assert all(command.radius == 0 for command in held[first_reverse:])  # straight back
+        # Reversing at 0.1 m/s for 20 commands at the driver's 50 Hz plus the 0.5 s extension
+        # is ~0.09 m; the forward coast before the stop takes a few millimetres of that.
+        backed_off = at_bump[0] - fake.true_pose[0]
+        assert backed_off >= 0.03, f"the base backed off only {backed_off:.3f} m"
         harness.tick(2)
         assert harness.mode == "ready"
         assert harness.status("interaction/wait_for_wake_word") == S.RUNNING
