@@ -199,7 +199,14 @@ class CommandGrammar:
             ),
             "way": words("forward", "forwards", "ahead", "back", "backward", "backwards"),
             # The parser refuses moves beyond 10 m, so the grammar offers no larger distance.
-            "meters": seq(Alt((Ref("digit"), words("ten", "a"))), words("meter", "meters")),
+            # The unit agrees with the number: "meter" and "meters" differ only in a quiet
+            # final "s", which the decoder confuses when both may follow any number.
+            "meters": Alt(
+                (
+                    seq(words("one", "a"), "meter"),
+                    seq(words(*_UNITS[1:], "ten"), "meters"),
+                )
+            ),
             "move": Alt(
                 (
                     seq(words("go", "move", "drive"), Ref("way"), opt(Ref("meters"))),

@@ -45,6 +45,8 @@ def test_jsgf_names_the_world_words():
         "move forward",
         "go back two meters",
         "move backward ten meters",
+        "go forward one meter",
+        "drive a meter back",
         "stop",
         "halt",
         "please go to this red door",
@@ -65,6 +67,8 @@ def test_command_sentences_are_complete(sentence):
         "go to the sofa",  # not in this world
         "turn",
         "move forward eleven meters",  # beyond the parser's 10 m limit
+        "go forward two meter",  # the unit agrees with the number
+        "go forward one meters",
         "what time is it",
         "go to the chair stop",
     ],
