@@ -16,6 +16,7 @@ from vgpn_bt.behaviours.nodes import build_registry
 from vgpn_bt.behaviours.services import Services
 from vgpn_bt.config import RobotConfig
 from vgpn_bt.runtime.health import DebouncedHealth, base_streaming
+from vgpn_bt.runtime.limits import limited_controller, limited_motion
 from vgpn_bt.runtime.localization import ServiceLocalization
 from vgpn_bt.runtime.mode import RobotMode
 from vgpn_bt.runtime.runner import TreeRunner
@@ -28,6 +29,24 @@ logging.getLogger("transitions").setLevel(logging.WARNING)
 
 class DeviceStartError(RuntimeError):
     """A device could not be started; the message names it and says what was tried."""
+
+
+def navigation_service(config: RobotConfig, base: Any, costmap: Any, *,
+                       objects: tuple = ()) -> Any:
+    """The navigation service (not started) at the config's initial pose and speed limits.
+
+    Args:
+        config: the robot config (``initial_pose``, ``max_linear``, ``max_angular``).
+        base: the Kobuki driver.
+        costmap: the static costmap.
+        objects: semantic-map objects for the plots.
+    """
+    from vgpn_bt.navigation.service import NavigationService
+
+    limits = {"max_linear": config.max_linear, "max_angular": config.max_angular}
+    return NavigationService(base, costmap, initial_pose=Pose2D(*config.initial_pose),
+                             controller=limited_controller(**limits),
+                             motion=limited_motion(**limits), objects=objects)
 
 
 def run_robot(config: RobotConfig, *, snapshot_path: str | None = None,
@@ -52,7 +71,6 @@ def run_robot(config: RobotConfig, *, snapshot_path: str | None = None,
     from vgpn_bt import decision
     from vgpn_bt.language.parser import CommandParser
     from vgpn_bt.navigation.costmap import Costmap
-    from vgpn_bt.navigation.service import NavigationService
     from vgpn_bt.perception.estimator import create_estimator
     from vgpn_bt.pointing import estimate_pointing
     from vgpn_bt.speech.audio import AudioError, MicrophoneSource
@@ -90,8 +108,8 @@ def run_robot(config: RobotConfig, *, snapshot_path: str | None = None,
         except AudioError as error:
             raise DeviceStartError(f"microphone: {error}") from error
         costmap = Costmap.from_occupancy(occupancy)
-        navigation = NavigationService(base, costmap, initial_pose=Pose2D(*config.initial_pose),
-                                       objects=semantic_map.objects).start()
+        navigation = navigation_service(config, base, costmap,
+                                        objects=semantic_map.objects).start()
         stack.callback(navigation.stop)
         recognizer_options: dict[str, Any] = {"vocabulary": hearing_vocabulary(vocabulary),
                                               "wake_phrase": config.wake_phrase}

@@ -43,3 +43,32 @@ def test_errors_name_the_file_and_field(tmp_path, text, field, problem):
     assert raised.value.field == field
     assert str(raised.value).startswith(f"{path}: {field}: ")
     assert problem in str(raised.value)
+
+
+def test_the_configs_speed_limits_reach_the_controller_and_the_motions(tmp_path):
+    from vgpn_bt.navigation.controller import ControllerConfig
+    from vgpn_bt.navigation.costmap import Costmap
+    from vgpn_bt.runtime.robot import navigation_service
+    from vgpn_bt.testing import FakeBase
+    from vgpn_bt.world.semantic_map import load_semantic_map
+
+    world = ROOT / "vgpn_bt" / "sim" / "data" / "worlds" / "scene1.yaml"
+    path = tmp_path / "robot.yaml"
+    path.write_text(f"world: {{semantic_map: {world}}}\n"
+                    "navigation: {max_linear: 0.1, max_angular: 0.5}\n")
+    config = load_config(path)
+    costmap = Costmap.from_occupancy(load_semantic_map(world).load_occupancy())
+    navigation = navigation_service(config, FakeBase(), costmap)
+    controller = navigation.controller.config
+    assert controller.desired_linear_vel == pytest.approx(0.1)
+    assert controller.max_angular_vel == pytest.approx(0.5)
+    assert controller.rotate_to_heading_angular_vel == pytest.approx(0.5)
+    assert controller.regulated_linear_scaling_min_speed <= 0.1
+    assert navigation.motion_config.max_linear_vel == pytest.approx(0.1)
+    assert navigation.motion_config.max_angular_vel == pytest.approx(0.5)
+    assert navigation.motion_config.min_angular_vel <= 0.5
+    # the sample's limits (0.3 m/s, 1.0 rad/s) cap the controller's 1.5 rad/s default
+    sample = navigation_service(load_config(ROOT / "config" / "turtlebot2.yaml"), FakeBase(),
+                                costmap)
+    assert sample.controller.config.max_angular_vel == pytest.approx(1.0)
+    assert ControllerConfig().max_angular_vel > 1.0
