@@ -19,7 +19,7 @@ from vgpn_bt.runtime.health import DebouncedHealth, base_streaming
 from vgpn_bt.runtime.limits import limited_controller, limited_motion
 from vgpn_bt.runtime.localization import ServiceLocalization
 from vgpn_bt.runtime.mode import RobotMode
-from vgpn_bt.runtime.runner import TreeRunner
+from vgpn_bt.runtime.runner import TreeRunner, check_tree_file
 from vgpn_bt.runtime.speech_input import ListenerSpeechInput, hearing_vocabulary
 from vgpn_bt.world.frames import Pose2D
 
@@ -81,6 +81,7 @@ def run_robot(config: RobotConfig, *, snapshot_path: str | None = None,
     from vgpn_bt.world.occupancy import load_occupancy_map
     from vgpn_bt.world.semantic_map import load_semantic_map
 
+    check_tree_file(config.tree)  # a bad tree file fails before any device starts
     semantic_map = load_semantic_map(config.semantic_map)
     occupancy = (load_occupancy_map(config.occupancy_map) if config.occupancy_map
                  else semantic_map.load_occupancy())

@@ -17,7 +17,8 @@ from typing import Any
 
 import py_trees
 
-from vgpn_bt.behaviours.loader import LoadedTree
+from vgpn_bt.behaviours.loader import LoadedTree, load_tree
+from vgpn_bt.behaviours.nodes import build_registry
 from vgpn_bt.behaviours.services import Services
 
 logger = logging.getLogger(__name__)
@@ -27,6 +28,25 @@ NAMESPACES = ("/speech/", "/command/", "/perception/", "/pointing/", "/target/",
               "/robot/", "/base/", "/interaction/")
 #: Keys that change every tick and would drown the change log.
 NOISY_KEYS = frozenset({"/robot/pose"})
+
+
+def check_tree_file(path: str | Path) -> frozenset[str]:
+    """Build a tree file once without services, so that a bad file fails before any device
+    starts; the blackboard is cleared afterwards for the tree that will run.
+
+    Args:
+        path: the tree file.
+
+    Returns:
+        The class names of the tree's nodes.
+
+    Raises:
+        TreeFileError: the message names the file, the line and the tag.
+    """
+    checked = load_tree(path, build_registry())
+    kinds = frozenset(type(node).__name__ for node in checked.root.iterate())
+    py_trees.blackboard.Blackboard.clear()
+    return kinds
 
 
 def summarise(value: Any) -> Any:

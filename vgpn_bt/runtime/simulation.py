@@ -27,7 +27,7 @@ from vgpn_bt.config import DEFAULT_TREE
 from vgpn_bt.runtime.health import base_streaming
 from vgpn_bt.runtime.localization import ServiceLocalization
 from vgpn_bt.runtime.mode import RobotMode
-from vgpn_bt.runtime.runner import TreeRunner
+from vgpn_bt.runtime.runner import TreeRunner, check_tree_file
 from vgpn_bt.runtime.speech_input import (
     ListenerSpeechInput,
     QueuedAudio,
@@ -240,6 +240,9 @@ def run_scenario(
     from vgpn_bt.speech.tts import Speaker
 
     scenario = load_scenario(scenario_path)
+    # Check the tree first: a bad tree file fails before any device starts or file is written.
+    if "WaitForWakeWord" not in check_tree_file(tree):
+        raise ValueError(f"{tree} has no WaitForWakeWord node: the simulator cannot talk to it")
     out = None if out_dir is None else Path(out_dir)
     handler = None
     if out is not None:
@@ -249,7 +252,6 @@ def run_scenario(
         logging.getLogger().addHandler(handler)
         if logging.getLogger().level > logging.INFO:
             logging.getLogger().setLevel(logging.INFO)
-    # Build the tree first: a bad tree file fails before any device starts.
     py_trees.blackboard.Blackboard.clear()
     world = SimWorld.from_scenario(scenario, tts_dir=None if out is None else out / "user")
     driver = KobukiDriver(world.port)
@@ -310,11 +312,8 @@ def run_scenario(
         )
         loaded = load_tree(tree, build_registry(services))
         waiting = next(
-            (node for node in loaded.root.iterate() if type(node).__name__ == "WaitForWakeWord"),
-            None,
+            node for node in loaded.root.iterate() if type(node).__name__ == "WaitForWakeWord"
         )
-        if waiting is None:
-            raise ValueError(f"{tree} has no WaitForWakeWord node: the simulator cannot talk to it")
         runner = TreeRunner(loaded, services=services, rate_hz=rate_hz,
                             snapshot_path=None if out is None else out / "ticks.jsonl")
         director = ScenarioDirector(world, feed, prompts=prompts, waiting_node=waiting,
