@@ -13,6 +13,19 @@ Behaviour (fact sheet §2.2, §5, §6, §8), with what differs from kobuki_core 
 * no good frame for ``stale_after_s`` (0.1 s) -> ``stale``; the next good frame -> ``streaming``;
 * the port going away -> ``disconnected``, reopened with exponential back-off (0.1 s .. 2 s);
 * bytes but no valid frame for ``not_kobuki_after_s`` -> ``faulted`` (:class:`NotAKobuki`).
+
+Safety: the driver stops the base by itself, so even a bare driver with nothing above it (no
+navigation, no safety monitor) never keeps pushing into a hazard. The firmware does not.
+
+* while any bumper or cliff bit is set in the latest frame, the forward part of the velocity is
+  sent as zero: reversing and turning in place still go through (a back-off such as
+  v = -0.1 m/s, w = +-0.4 rad/s works), forward motion resumes once every bit is clear;
+* while any wheel-drop bit is set, zero is sent whatever the target;
+* the decision is taken on (v, w) just before the (speed, radius) conversion and the write, under
+  the driver's lock, for the resend after each frame and for :meth:`KobukiDriver.set_velocity`
+  alike; the target itself is kept, so nothing needs re-commanding after a release;
+* a frame's edge events (bumper, cliff, wheel drop...) reach the listeners before that frame's
+  velocity is sent, so a listener that reacts (e.g. commands a back-off) is heard first.
 """
 
 from __future__ import annotations
@@ -73,6 +86,7 @@ from drivers.kobuki.protocol import BAUDRATE
 log = logging.getLogger(__name__)
 
 RECOMMENDED_FIRMWARE = ((1, 1, 4), (1, 2, 0))
+_HAZARD_CLEAR = (0, 0, 0)  # (bumper, cliff, wheel_drop) bits of the latest BasicSensorData
 _RECORD_SLOTS = {
     BasicSensorData: "basic_sensor", DockingIR: "docking_ir", Inertia: "inertia",
     CliffADC: "cliff_adc", MotorCurrent: "current", ThreeAxisGyro: "gyro",
@@ -156,8 +170,9 @@ class KobukiDriver:
         self._serial: serial.SerialBase | None = None
         self._fd: int | None = None
         self._finder = PacketFinder()
-        self._target = (0, 0)
+        self._target = (0.0, 0.0)  # (v m/s, w rad/s) as asked; the hazard stop applies on sending
         self._target_time = 0.0
+        self._hazard = _HAZARD_CLEAR
         self._watchdog_tripped = False
         self._sent = (0, 0)
         self._last_frame = 0.0
@@ -199,7 +214,7 @@ class KobukiDriver:
     def stop(self) -> None:
         """Send zero velocity, stop the reader thread and close the port."""
         with self._lock:
-            self._target = (0, 0)
+            self._target = (0.0, 0.0)
         self._stop.set()
         if self._thread is not None:
             if self._thread is not threading.current_thread():  # stop() from a listener
@@ -240,19 +255,20 @@ class KobukiDriver:
     def set_velocity(self, linear: float, angular: float) -> None:
         """Drive at ``linear`` m/s and ``angular`` rad/s until the next call or the watchdog.
 
-        Sent at once while streaming, and again after every feedback frame.
+        Sent at once while streaming, and again after every feedback frame. While a bumper or
+        cliff is active the forward part is sent as zero, while a wheel is dropped nothing moves
+        (see the module's safety notes); the target is kept and applies again after the release.
 
         Raises:
             ValueError: for a non-finite value (nothing is sent).
         """
-        arc = velocity_to_arc(linear, angular)
+        velocity_to_arc(linear, angular)  # refuses non-finite values before anything changes
         with self._lock:
-            self._target = arc
+            self._target = (float(linear), float(angular))
             self._target_time = time.monotonic()
             self._watchdog_tripped = False
-            streaming = self.connection.state == "streaming"
-        if streaming:
-            self._send_velocity(arc)
+            if self.connection.state == "streaming":
+                self._send_velocity(self._target)
 
     def odometry(self) -> Odometry:
         """The latest odometry (pose in the odometry frame and velocities)."""
@@ -387,9 +403,25 @@ class KobukiDriver:
                 return False
         return True
 
-    def _send_velocity(self, arc: tuple[int, int]) -> None:
-        if self._send(BaseControl(*arc)):
-            self._sent = arc
+    def _send_velocity(self, velocity: tuple[float, float]) -> None:
+        """Send (v, w) with the hazard stop applied, as (speed, radius).
+
+        The hazard bits are read and the command written under the lock, so no command decided
+        before a hazard frame was handled can be written after it.
+        """
+        with self._lock:
+            arc = velocity_to_arc(*self._hazard_limited(velocity))
+            if self._send(BaseControl(*arc)):
+                self._sent = arc
+
+    def _hazard_limited(self, velocity: tuple[float, float]) -> tuple[float, float]:
+        linear, angular = velocity
+        bumper, cliff, wheel_drop = self._hazard
+        if wheel_drop:
+            return 0.0, 0.0
+        if bumper or cliff:
+            return min(linear, 0.0), angular
+        return linear, angular
 
     # ----------------------------------------------------------------- reader thread
 
@@ -451,7 +483,7 @@ class KobukiDriver:
         log.warning("%s", reason)
         self._close()
         with self._lock:
-            self._target = (0, 0)
+            self._target = (0.0, 0.0)
         self.connection.port_lost(reason=reason)
 
     def _handle_frame(self, frame: Frame, now: float) -> None:
@@ -475,6 +507,7 @@ class KobukiDriver:
                     gyro_rate=inertia.angle_rate_rad_s if inertia is not None else None,
                 )
                 self._battery = battery_status(voltage=basic.battery_v, charger=basic.charger)
+                self._hazard = (basic.bumper, basic.cliff, basic.wheel_drop)
                 events = self._edges.feed(
                     basic, battery=self._battery, cliff_adc=frame.get(CliffADC), stamp=now
                 )
@@ -484,13 +517,13 @@ class KobukiDriver:
         elif state == "stale":
             self.connection.recovered(reason="frames again")
         self._check_watchdog(now)
+        for event in events:  # before this frame's velocity: listeners hear of a bump first
+            self._emit(event)
         with self._lock:
-            arc = self._target if self.connection.state == "streaming" else (0, 0)
-        self._send_velocity(arc)
+            velocity = self._target if self.connection.state == "streaming" else (0.0, 0.0)
+            self._send_velocity(velocity)
         if self.connection.state == "identifying":
             self._send(RequestExtra(REQUEST_IDENTITY))
-        for event in events:
-            self._emit(event)
 
     def _identify(self) -> None:
         with self._lock:
@@ -517,7 +550,7 @@ class KobukiDriver:
         state = self.connection.state
         if state == "streaming" and now - self._last_frame > self.stale_after_s:
             with self._lock:
-                self._target = (0, 0)
+                self._target = (0.0, 0.0)
             self.connection.lost(
                 reason=f"no good frame from {self.port} for {self.stale_after_s:.2f} s"
             )
@@ -540,19 +573,19 @@ class KobukiDriver:
 
     def _check_watchdog(self, now: float) -> None:
         with self._lock:
-            if self._target == (0, 0) or now - self._target_time <= self.watchdog_s:
+            if self._target == (0.0, 0.0) or now - self._target_time <= self.watchdog_s:
                 return
-            self._target = (0, 0)
+            self._target = (0.0, 0.0)
             self._watchdog_tripped = True
         log.warning("no velocity command for %.2f s: stopping the base", self.watchdog_s)
-        self._send_velocity((0, 0))
+        self._send_velocity((0.0, 0.0))
 
     def _fail(self, error: KobukiError) -> None:
         log.error("%s", error)
         with self._lock:
             self._fault = error
-            self._target = (0, 0)
-        self._send_velocity((0, 0))
+            self._target = (0.0, 0.0)
+        self._send_velocity((0.0, 0.0))
         self.connection.fail(reason=str(error))
 
     def _require_gains(self) -> None:

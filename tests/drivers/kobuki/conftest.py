@@ -19,3 +19,22 @@ def driver(fake):
     kobuki_driver.wait_until_streaming(timeout=5.0)
     yield kobuki_driver
     kobuki_driver.stop()
+
+
+class RecordingKobuki(FakeKobuki):
+    """The fake firmware, also keeping every command it executes, in the order they arrived."""
+
+    def __init__(self, **kwargs):
+        super().__init__(**kwargs)
+        self.received = []
+
+    def _execute(self, command, arrival):
+        self.received.append(command)
+        super()._execute(command, arrival)
+
+
+@pytest.fixture
+def recording_fake():
+    kobuki = RecordingKobuki().start()
+    yield kobuki
+    kobuki.stop()

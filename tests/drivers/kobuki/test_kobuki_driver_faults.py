@@ -74,17 +74,29 @@ def test_the_fake_has_no_command_watchdog(fake):
         assert fake.true_pose[0] > 0.15
 
 
-def test_watchdog_stops_the_base(driver, fake):
-    commanded_at = time.monotonic()
-    driver.set_velocity(0.2, 0.0)
-    assert wait_for(lambda: fake.commanded == (200, 0), timeout=1.0)
-    assert wait_for(lambda: fake.commanded == (0, 0), timeout=3.0)
-    # Not before the 0.6 s watchdog; the upper bound only guards against "never" on a busy CI.
-    assert 0.6 <= time.monotonic() - commanded_at < 2.0
-    assert driver.snapshot().watchdog_tripped
-    x = fake.true_pose[0]
-    time.sleep(0.2)
-    assert fake.true_pose[0] == x
+def test_watchdog_stops_the_base(fake):
+    # A generous stale limit: on a loaded machine a brief "stale" also zeroes the target.
+    with KobukiDriver(fake.port, stale_after_s=2.0) as driver:
+        driver.wait_until_streaming(timeout=5.0)
+        fake.log_commands = True
+        driver.set_velocity(0.2, 0.0)
+        assert wait_for(lambda: fake.commanded == (200, 0), timeout=1.0)
+        assert not driver.snapshot().watchdog_tripped
+        assert wait_for(lambda: fake.commanded == (0, 0), timeout=3.0)
+        assert driver.snapshot().watchdog_tripped and driver.connection.state == "streaming"
+        frames = fake.frames_sent
+        assert wait_for(lambda: fake.frames_sent >= frames + 10)
+        sent = [(command.speed, command.radius) for _, command in list(fake.command_log)]
+        first = sent.index((200, 0))  # before it: the idle zero resent after each frame
+        sent = sent[first:]
+        stopped_at = sent.index((0, 0))
+        # The command was held (resent after frames) until the watchdog, then only zero, ever.
+        assert stopped_at >= 2 and set(sent[:stopped_at]) == {(200, 0)}
+        assert set(sent[stopped_at:]) == {(0, 0)} and len(sent) - stopped_at >= 10
+        x = fake.true_pose[0]
+        frames = fake.frames_sent
+        assert wait_for(lambda: fake.frames_sent >= frames + 10)
+        assert fake.true_pose[0] == x
 
 
 def test_fresh_commands_keep_the_base_moving(driver, fake):
@@ -229,8 +241,12 @@ def test_collision_callback_stops_the_base_and_bumps():
             driver.set_velocity(0.3, 0.0)
             time.sleep(0.05)
         assert fake.true_pose[0] == pytest.approx(0.15, abs=0.001)
-        assert driver.snapshot().basic_sensor.bumper == 0b010
-        assert [(e.bumper, e.pressed) for e in recorder.of(BumperEvent)] == [("centre", True)]
+        # The driver's hazard stop: no push while pressed; the fake's bumper springs back when
+        # the base stops pushing, and the held forward command presses it again at the wall.
+        bumps = [(e.bumper, e.pressed) for e in recorder.of(BumperEvent)]
+        assert bumps[0] == ("centre", True)
+        assert bumps[::2] == [("centre", True)] * len(bumps[::2])
+        assert bumps[1::2] == [("centre", False)] * len(bumps[1::2])
         end = time.monotonic() + 0.5
         while time.monotonic() < end:
             driver.set_velocity(-0.2, 0.0)
