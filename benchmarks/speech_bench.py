@@ -276,8 +276,12 @@ class Bench:
         if heard == command:
             result.exact += 1
         else:
-            result.misses.append(f"{command!r} -> {transcript.text!r}"
-                                 f"{'' if transcript.ok else ' (rejected)'}")  # fmt: skip
+            # What the second pass heard and its margin show why a sentence was rejected.
+            verdict = "" if transcript.ok else " (rejected)"
+            result.misses.append(
+                f"{command!r} -> {transcript.text!r}{verdict}"
+                f" [lm {transcript.lm_text!r}, margin {transcript.margin}]"
+            )
         if not transcript.ok and transcript.text == command:
             result.false_rejects += 1
         if transcript.endpoint_delay_s is not None:
