@@ -39,3 +39,14 @@ class DebouncedHealth:
 def base_streaming(base: object) -> Callable[[], bool]:
     """The Kobuki driver's link is streaming (debounced)."""
     return DebouncedHealth(lambda: base.connection.state == "streaming")
+
+
+def listener_alive(listener: object, *, clock: Callable[[], float] = time.monotonic
+                   ) -> Callable[[], bool]:
+    """The speech listener's thread is running (debounced): a dead one leaves the robot deaf.
+
+    Args:
+        listener: the ``vgpn_bt.speech.listener.Listener``.
+        clock: monotonic seconds.
+    """
+    return DebouncedHealth(lambda: listener.running, clock=clock)

@@ -15,7 +15,7 @@ from vgpn_bt.behaviours.loader import load_tree
 from vgpn_bt.behaviours.nodes import build_registry
 from vgpn_bt.behaviours.services import Services
 from vgpn_bt.config import RobotConfig
-from vgpn_bt.runtime.health import DebouncedHealth, base_streaming
+from vgpn_bt.runtime.health import DebouncedHealth, base_streaming, listener_alive
 from vgpn_bt.runtime.limits import limited_controller, limited_motion
 from vgpn_bt.runtime.localization import ServiceLocalization
 from vgpn_bt.runtime.mode import RobotMode
@@ -143,6 +143,7 @@ def run_robot(config: RobotConfig, *, snapshot_path: str | None = None,
             health={
                 "base": base_streaming(base),
                 "camera": DebouncedHealth(lambda: camera.connection.state != "faulted"),
+                "microphone": listener_alive(listener),
             },
         )
         loaded = load_tree(config.tree, build_registry(services))
