@@ -132,6 +132,7 @@ class FakeKobuki:
         self._left_ticks = 0.0
         self._right_ticks = 0.0
         self._bumper = self._forced_bumper = 0
+        self._contact = 0  # bumper bits of an obstacle the base rests against
         self._wheel_drop = self._cliff = self._buttons = self._charger = 0
         self._timestamp_ms = 0
         self._gyro_frame_id = 0
@@ -404,8 +405,9 @@ class FakeKobuki:
         """Advance the true pose by ``dt`` seconds of the commanded arc.
 
         If the collision callback reports a bump for the end pose, the base moves only up to the
-        contact (found by bisection, to ~0.1 mm) and the bumper stays pressed while it keeps
-        pushing: reversing away releases it.
+        contact (found by bisection, to ~0.1 mm). Like the real spring bumper, it stays pressed
+        while the base rests against the obstacle (standing still keeps the contact) and is
+        released once a motion no longer pushes into it (reversing or turning away).
         """
         self._timestamp_ms = (self._timestamp_ms + round(dt * 1000.0)) & 0xFFFF
         wheel_linear, wheel_angular = arc_to_velocity(self._speed, self._radius)
@@ -413,7 +415,7 @@ class FakeKobuki:
             wheel_linear = wheel_angular = 0.0  # a dropped wheel has no traction
         # Slip: the wheels (and encoders) turn as commanded, the ground moves less.
         linear, angular = wheel_linear * (1.0 - self.slip), wheel_angular * (1.0 - self.slip)
-        moved, bumped = dt, 0
+        moved, bumped = dt, (0 if linear or angular else self._contact)
         if self.collision is not None and (linear or angular):
             bumped = self.collision(*self._arc(linear, angular, dt)) & 0x07
             if bumped:
@@ -425,6 +427,7 @@ class FakeKobuki:
                     else:
                         free = middle
                 moved = free
+        self._contact = bumped
         self._bumper = bumped | self._forced_bumper
         self._x, self._y, _ = self._arc(linear, angular, moved)
         self._theta += angular * moved

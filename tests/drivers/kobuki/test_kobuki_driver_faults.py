@@ -241,12 +241,10 @@ def test_collision_callback_stops_the_base_and_bumps():
             driver.set_velocity(0.3, 0.0)
             time.sleep(0.05)
         assert fake.true_pose[0] == pytest.approx(0.15, abs=0.001)
-        # The driver's hazard stop: no push while pressed; the fake's bumper springs back when
-        # the base stops pushing, and the held forward command presses it again at the wall.
+        # The driver's hazard stop holds the base at the wall; the bumper stays pressed while
+        # the base rests against it: one press, no flicker.
         bumps = [(e.bumper, e.pressed) for e in recorder.of(BumperEvent)]
-        assert bumps[0] == ("centre", True)
-        assert bumps[::2] == [("centre", True)] * len(bumps[::2])
-        assert bumps[1::2] == [("centre", False)] * len(bumps[1::2])
+        assert bumps == [("centre", True)]
         end = time.monotonic() + 0.5
         while time.monotonic() < end:
             driver.set_velocity(-0.2, 0.0)
