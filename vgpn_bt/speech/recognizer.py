@@ -41,10 +41,12 @@ from vgpn_bt.speech.grammar import CommandGrammar
 logger = logging.getLogger(__name__)
 
 DEFAULT_WAKE_PHRASE = "hey robot"
-#: The measured best trade-off for "hey robot" (``speech_bench.py --wake-sweep --quick``, four
-#: voices, 6.3 min of prose each clean and at 20 dB): 1e-35 wakes as often on clean speech as
-#: 1e-40 (30/40) with no false wake on clean prose (1e-40: 3), 23/40 vs 25/40 in noise.
-DEFAULT_WAKE_THRESHOLD = 1e-35
+#: "hey robot" keyphrase threshold. ``speech_bench.py --wake-sweep`` (four voices, 6.3 min of
+#: prose, clean and at 20 dB): 1e-35 wakes as often as 1e-40 on clean speech with no clean false
+#: wake (1e-40: 3), but in the full benchmark it halved the wakes on noisy flite slt (10/30 vs
+#: 20/30). A false wake only makes the robot listen (it moves only on an understood command);
+#: a missed wake makes it deaf, so the default keeps 1e-40. Tune per room and microphone.
+DEFAULT_WAKE_THRESHOLD = 1e-40
 DEFAULT_REJECT_MARGIN = 0.3
 NOT_UNDERSTOOD = "not understood"
 NO_SPEECH = "no speech"
