@@ -212,11 +212,11 @@ def approach_point(
     if costmap.in_bounds(row, col) and _in_region(costmap.components()[row, col], region):
         cx, cy = costmap.cell_to_world(row, col)
         # The clearance is the cell centre's: the point is up to half a diagonal off it.
-        clear = _footprint_clearance(costmap, np.array([row]), np.array([col]))[0]
+        clear = costmap.footprint_clearance(np.array([row]), np.array([col]))[0]
         if clear - math.hypot(x - cx, y - cy) >= needed:
             return Pose2D(x, y, heading)
-    near = _nearest_fitting_cell(
-        costmap, x, y, tolerance=config.point_tolerance, clearance=needed, region=region
+    near = costmap.nearest_traversable(
+        x, y, tolerance=config.point_tolerance, component=region, min_clearance=needed
     )
     if near is None:
         return None
@@ -228,46 +228,3 @@ def approach_point(
 def _in_region(labels: np.ndarray, region: int | None) -> np.ndarray:
     """Labels in ``region``, or in any traversable region when None."""
     return (labels > 0) if region is None else (labels == region)
-
-
-def _footprint_clearance(costmap: Costmap, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
-    """Distance (m) from each cell centre to the nearest lethal cell's edge or the map's edge.
-
-    The costmap's clearance runs centre to centre; a lethal cell fills its square, so its
-    nearest point may be up to half a cell diagonal nearer.
-    """
-    height, width = costmap.shape
-    to_lethal = costmap.clearance[rows, cols] - costmap.resolution * math.sqrt(0.5)
-    to_edge = (
-        np.minimum(np.minimum(rows, height - 1 - rows), np.minimum(cols, width - 1 - cols)) + 0.5
-    ) * costmap.resolution
-    return np.minimum(to_lethal, to_edge)
-
-
-def _nearest_fitting_cell(
-    costmap: Costmap,
-    x: float,
-    y: float,
-    *,
-    tolerance: float,
-    clearance: float,
-    region: int | None,
-) -> tuple[float, float] | None:
-    """Centre of the nearest cell within ``tolerance`` of (x, y) with at least ``clearance``
-    (m) of footprint clearance, in ``region`` (any traversable region when None)."""
-    row, col = costmap.world_to_cell(x, y)
-    reach = int(math.ceil(tolerance / costmap.resolution)) + 1
-    r0, r1 = max(row - reach, 0), min(row + reach + 1, costmap.shape[0])
-    c0, c1 = max(col - reach, 0), min(col + reach + 1, costmap.shape[1])
-    if r0 >= r1 or c0 >= c1:
-        return None
-    rows, cols = np.mgrid[r0:r1, c0:c1]
-    centres = costmap.occupancy.cells_to_world(rows, cols)
-    distance = np.hypot(centres[..., 0] - x, centres[..., 1] - y)
-    ok = _in_region(costmap.components()[r0:r1, c0:c1], region)
-    ok &= distance <= tolerance
-    ok &= _footprint_clearance(costmap, rows, cols) >= clearance
-    if not ok.any():
-        return None
-    index = np.unravel_index(np.argmin(np.where(ok, distance, np.inf)), distance.shape)
-    return float(centres[index][0]), float(centres[index][1])

@@ -209,6 +209,7 @@ class Costmap:
         *,
         tolerance: float,
         component: int | None = None,
+        min_clearance: float | None = None,
     ) -> tuple[float, float] | None:
         """The centre of the nearest known traversable cell within ``tolerance`` of (x, y).
 
@@ -216,6 +217,7 @@ class Costmap:
             x, y: the wanted point (map m).
             tolerance: search radius (m).
             component: only cells of this traversable region (see ``components``).
+            min_clearance: only cells whose :meth:`footprint_clearance` is at least this (m).
 
         Returns:
             (x, y) of the cell centre, or None when there is none.
@@ -232,10 +234,26 @@ class Costmap:
         window = self.components()[r0:r1, c0:c1]
         ok = (window > 0) if component is None else (window == component)
         ok &= distance <= tolerance
+        if min_clearance is not None:
+            ok &= self.footprint_clearance(rows, cols) >= min_clearance
         if not ok.any():
             return None
         index = np.unravel_index(np.argmin(np.where(ok, distance, np.inf)), distance.shape)
         return float(centres[index][0]), float(centres[index][1])
+
+    def footprint_clearance(self, rows: np.ndarray, cols: np.ndarray) -> np.ndarray:
+        """Distance (m) from each cell centre to the nearest lethal cell's edge or the map's edge.
+
+        ``clearance`` runs centre to centre; a lethal cell fills its square, so its nearest point
+        may be up to half a cell diagonal nearer. A robot of radius r fits where this is >= r.
+        """
+        height, width = self.shape
+        to_lethal = self.clearance[rows, cols] - self.resolution * math.sqrt(0.5)
+        to_edge = (
+            np.minimum(np.minimum(rows, height - 1 - rows), np.minimum(cols, width - 1 - cols))
+            + 0.5
+        ) * self.resolution
+        return np.minimum(to_lethal, to_edge)
 
     def segment_blocked(
         self, start: Pose2D | tuple, end: Pose2D | tuple, *, threshold: int = INSCRIBED
