@@ -24,6 +24,7 @@ from vgpn_bt.behaviours.loader import load_tree
 from vgpn_bt.behaviours.nodes import build_registry
 from vgpn_bt.behaviours.services import Services
 from vgpn_bt.config import DEFAULT_TREE
+from vgpn_bt.navigation.service import NavigationService
 from vgpn_bt.runtime.health import base_streaming
 from vgpn_bt.runtime.localization import ServiceLocalization
 from vgpn_bt.runtime.mode import RobotMode
@@ -194,15 +195,6 @@ class ScenarioDirector:
         )
 
 
-def build_navigation(base: Any, costmap: Any, *, initial_pose: Pose2D, objects: tuple,
-                     plot_dir: Path | None) -> Any:
-    """The navigation service on the base and the costmap, started at ``initial_pose``."""
-    from vgpn_bt.navigation.service import NavigationService
-
-    return NavigationService(base, costmap, initial_pose=initial_pose, objects=objects,
-                             plot_dir=plot_dir).start()
-
-
 def run_scenario(
     scenario_path: str | Path,
     *,
@@ -266,10 +258,10 @@ def run_scenario(
         semantic_map = world.semantic_map
         vocabulary = semantic_map.vocabulary()
         costmap = Costmap.from_occupancy(world.occupancy)
-        navigation = build_navigation(
+        navigation = NavigationService(
             driver, costmap, initial_pose=Pose2D(*scenario.robot_pose),
-            objects=semantic_map.objects, plot_dir=None,
-        )
+            objects=semantic_map.objects,
+        ).start()
         localization = ServiceLocalization(navigation.pose)
         if text:
             speech: Any = TextSpeechInput()
