@@ -35,6 +35,13 @@ _TEENS = (
 _TENS = ("twenty", "thirty", "forty", "fifty", "sixty", "seventy", "eighty", "ninety")
 
 
+#: Pronunciations the command language fixes over the CMU dictionary's. "that" in a command is
+#: the stressed demonstrative, the pointing cue; the dictionary's weak form DH AH T (the "that" of
+#: "I think that ...") sounds like "the" plus the closure of a following stop ("the door"), and
+#: offering it let the decoder hear "that" for "the".
+PRONUNCIATIONS = {"that": "DH AE T"}
+
+
 class GrammarError(ValueError):
     """A vocabulary that cannot become a grammar (e.g. a word with characters JSGF forbids)."""
 
@@ -177,12 +184,16 @@ class CommandGrammar:
                     ),
                 )
             ),  # fmt: skip
+            # An object always takes a determiner, and one per meaning: "the" ("a" and none
+            # mean the same to the parser) or a demonstrative, the pointing cue. Offering
+            # "go to fridge" as well let the decoder drop a quiet "the" (3 of 120 flite
+            # commands, clean and at 20 dB SNR); "go to fridge" is heard as "go to the fridge".
             "goto": Alt(
                 (
                     seq(
                         words("go", "move", "walk", "drive", "head", "navigate"),
                         "to",
-                        opt(words("this", "that", "the", "a")),
+                        words("this", "that", "the"),
                         object_phrase,
                     ),
                     seq(words("go", "come", "move"), opt("over"), words("here", "there")),

@@ -14,7 +14,7 @@ from vgpn_bt.speech.dictionary import (
     load_cmudict,
     restricted_dictionary,
 )
-from vgpn_bt.speech.grammar import CommandGrammar, GrammarError
+from vgpn_bt.speech.grammar import PRONUNCIATIONS, CommandGrammar, GrammarError
 
 WORLD = Vocabulary.of(categories=["chair", "door", "coffee table"], attributes=["black", "red"])
 
@@ -74,6 +74,8 @@ def test_command_sentences_are_complete(sentence):
         "turn one hundred eighty degree left",  # so does the angle's
         "what time is it",
         "go to the chair stop",
+        "go to chair",  # an object takes a determiner: heard as "go to the chair"
+        "go to a chair",  # "a" means what "the" means: one of them is offered
     ],
 )
 def test_incomplete_or_foreign_sentences_do_not_match(sentence):
@@ -100,6 +102,13 @@ def test_every_grammar_word_is_pronounced_with_all_variants():
     assert pronunciations["the"] == ("DH AH", "DH IY")
     text = dictionary_text(pronunciations)
     assert "the(2) DH IY" in text
+
+
+def test_the_grammar_fixes_the_stressed_demonstrative():
+    # "that" is the pointing cue; its weak form DH AH T is "the" plus a stop's closure.
+    assert load_cmudict()["that"] == ("DH AE T", "DH AH T")
+    assert PRONUNCIATIONS["that"] == "DH AE T"
+    assert "that" in CommandGrammar.for_vocabulary(WORLD).vocabulary_words
 
 
 def test_a_missing_pronunciation_names_every_word():
