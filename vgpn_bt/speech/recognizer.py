@@ -18,8 +18,8 @@ as "walk to the red bed"). Two checks keep such speech from becoming a command:
    ``reject_margin``. When both passes heard the same words the sentence is accepted whatever
    the margin; when the general model heard no words at all, it is rejected. Some non-commands
    that share the command words ("open the window" -> "go to the window") stay below the margin
-   and get through: ``benchmarks/speech_bench.py`` reports the rate (about 90 % rejected on
-   clean flite voices, 70-80 % at 20 dB SNR).
+   and get through: ``benchmarks/speech_bench.py`` reports the rate (88-96 % rejected on
+   clean voices, 75-92 % at 20 dB SNR).
 
 Both passes score their best path straight from the Viterbi search (``bestpath`` off): building
 and searching a word lattice at the end of speech cost 50-470 ms per command (the grammar's
