@@ -10,7 +10,7 @@ import numpy as np
 import pytest
 
 from vgpn_bt.cli import main
-from vgpn_bt.speech.synthetic import FLITE_RMS, silence
+from vgpn_bt.speech.synthetic import FLITE_RMS, silence, speech_bounds
 
 GOFORWARD_RAW = Path("/usr/share/pocketsphinx/test/data/goforward.raw")
 
@@ -35,7 +35,8 @@ def _run(capsys, *argv: str) -> tuple[int, dict]:
 
 @pytest.mark.timeout(90)
 def test_listen_wakes_transcribes_and_parses(tmp_path, capsys, speak):
-    pcm = silence(1.0) + speak("hey robot", FLITE_RMS) + silence(0.4)
+    phrase = speak("hey robot", FLITE_RMS)
+    pcm = silence(1.0) + phrase + silence(0.4)
     pcm += speak("go to that black chair", FLITE_RMS) + silence(1.0)
     wav = _write(tmp_path / "command.wav", pcm, rate=48000, channels=2)
 
@@ -43,6 +44,8 @@ def test_listen_wakes_transcribes_and_parses(tmp_path, capsys, speak):
 
     assert code == 0
     assert out["woke"] is True
+    assert abs(out["wake_s"] - (1.0 + speech_bounds(phrase)[1])) < 0.25
+    assert -8.0 <= out["wake_fit"] <= 0.0  # the phrase fits the sound (recogniser default)
     assert out["transcript"] == "go to that black chair"
     assert out["ok"] is True
     assert out["canonical"] == "goto(chair, black, that)"
@@ -57,6 +60,7 @@ def test_listen_no_wake_on_the_human_recording(tmp_path, capsys):
 
     assert code == 0
     assert out["woke"] is None  # no wake word was looked for
+    assert out["wake_s"] is None and out["wake_fit"] is None
     assert out["transcript"] == "go forward ten meters"
     assert out["canonical"] == "move(forward, 10, meter)"
 
