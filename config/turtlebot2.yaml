@@ -11,7 +11,6 @@ camera:
 speech:
   wake_phrase: hey robot
   wake_threshold: 1.0e-40        # lower wakes more readily, and falsely: tune per room and microphone
-  wake_min_fit: -8.0             # how well the phrase must fit the sound per frame (<= 0)
   voice: en-us
   microphone: null               # null: the default input device
 perception:

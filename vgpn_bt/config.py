@@ -4,8 +4,7 @@ Example (``config/turtlebot2.yaml``)::
 
     base: {port: /dev/kobuki, initial_pose: [0.0, 0.0, 0.0]}
     camera: {uri: null, mount: {xyz: [0.0, 0.0, 0.60], rpy_deg: [0.0, -15.0, 0.0]}}
-    speech: {wake_phrase: hey robot, wake_threshold: 1.0e-40, wake_min_fit: -8.0, voice: en-us,
-             microphone: null}
+    speech: {wake_phrase: hey robot, wake_threshold: 1.0e-40, voice: en-us, microphone: null}
     perception: {pose_model: openpose-mobilenet}
     world: {semantic_map: ../maps/home.yaml}
     tree: {file: ../trees/vgpn.xml, tick_hz: 20}
@@ -50,7 +49,6 @@ class RobotConfig:
     T_base_camera: np.ndarray = field(default_factory=lambda: np.eye(4))
     wake_phrase: str = "hey robot"
     wake_threshold: float | None = None
-    wake_min_fit: float | None = None
     voice: str = "en-us"
     microphone: str | int | None = None
     pose_model: str = "openpose-mobilenet"
@@ -66,8 +64,8 @@ class RobotConfig:
 _SCHEMA: dict[str, dict[str, type | tuple]] = {
     "base": {"port": str, "initial_pose": list},
     "camera": {"uri": (str, type(None)), "mount": (dict, list)},
-    "speech": {"wake_phrase": str, "wake_threshold": (float, int),
-               "wake_min_fit": (float, int), "voice": str, "microphone": (str, int, type(None))},
+    "speech": {"wake_phrase": str, "wake_threshold": (float, int), "voice": str,
+               "microphone": (str, int, type(None))},
     "perception": {"pose_model": str},
     "world": {"semantic_map": str, "occupancy_map": (str, type(None))},
     "tree": {"file": str, "tick_hz": (float, int)},
@@ -129,9 +127,6 @@ def load_config(path: str | Path) -> RobotConfig:
     tick_hz = float(values.get("tree.tick_hz", 20.0))
     if not 0.5 <= tick_hz <= 200.0:
         raise ConfigError(path, "tree.tick_hz", f"{tick_hz} is outside 0.5..200 Hz")
-    if values.get("speech.wake_min_fit", 0.0) > 0.0:
-        raise ConfigError(path, "speech.wake_min_fit", "must be <= 0 (a log-likelihood per frame "
-                          "relative to the best senone is never above 0)")
     for name in ("navigation.max_linear", "navigation.max_angular",
                  "navigation.bump_mark_lifetime_s"):
         if name in values and values[name] <= 0:
@@ -144,7 +139,6 @@ def load_config(path: str | Path) -> RobotConfig:
         T_base_camera=mount,
         wake_phrase=values.get("speech.wake_phrase", "hey robot"),
         wake_threshold=values.get("speech.wake_threshold"),
-        wake_min_fit=values.get("speech.wake_min_fit"),
         voice=values.get("speech.voice", "en-us"),
         microphone=values.get("speech.microphone"),
         pose_model=values.get("perception.pose_model", "openpose-mobilenet"),

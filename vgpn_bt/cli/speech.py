@@ -68,7 +68,6 @@ def listen_command(args: argparse.Namespace) -> CommandResult:
         "canonical": None,
         "error": None,
         "wake_s": None if wake is None else wake.end_s,
-        "wake_fit": None if wake is None else wake.fit,
         "stt": None,
         "parse": None,
     }

@@ -127,12 +127,10 @@ def navigation_service(config: RobotConfig, base: Any, costmap: Any, *,
 
 
 def recognizer_options(config: RobotConfig) -> dict[str, Any]:
-    """The speech recogniser's keyword arguments the config sets (wake phrase and checks)."""
+    """The speech recogniser's keyword arguments the config sets (wake phrase and threshold)."""
     options: dict[str, Any] = {"wake_phrase": config.wake_phrase}
     if config.wake_threshold is not None:
         options["wake_threshold"] = config.wake_threshold
-    if config.wake_min_fit is not None:
-        options["wake_min_fit"] = config.wake_min_fit
     return options
 
 

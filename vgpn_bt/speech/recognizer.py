@@ -55,13 +55,6 @@ DEFAULT_WAKE_PHRASE = "hey robot"
 #: 35/40). A false wake only makes the robot listen (it moves only on an understood command); a
 #: missed wake makes it deaf, so the default keeps 1e-40. Tune per room and microphone.
 DEFAULT_WAKE_THRESHOLD = 1e-40
-#: The keyphrase threshold compares the phrase's whole path with a phone loop's, so a long,
-#: poorly fitting stretch of speech can fire it ("they're old", "the robot"). A detection also
-#: needs the phrase to fit the sound frame by frame: its mean acoustic log-likelihood per frame,
-#: relative to the best senone, must be at least this. Measured (``speech_bench.py``, four
-#: voices, clean and at 20 dB SNR): true wakes -6.4 to -2.4; false wakes on prose -12.6 to -75,
-#: on "robot" prose -3.4 to -56. Tune with the threshold per room and microphone.
-DEFAULT_WAKE_MIN_FIT = -8.0
 #: Chosen on the benchmark's eight voice sets (four voices, clean and at 20 dB SNR), scoring
 #: commands heard right plus non-commands rejected: -0.1 scores 395, 0.0 394, 0.1 393, 0.2 388,
 #: 0.3 380. 0.1 keeps every command that higher margins keep; lower ones reject right commands.
@@ -86,15 +79,12 @@ class WakeEvent:
         start_s: when the phrase started, in seconds from the start of the stream.
         end_s: when it ended.
         detected_s: stream time when the detection fired (end_s plus the decoder's delay).
-        fit: the phrase's mean acoustic log-likelihood per frame (see ``wake_min_fit``); None
-            when the decoder gave no segmentation to measure it on.
     """
 
     phrase: str
     start_s: float
     end_s: float
     detected_s: float
-    fit: float | None = None
 
 
 @dataclass(frozen=True)
@@ -220,10 +210,8 @@ class SpeechRecognizer:
         vocabulary: the world's categories and attributes (the household default when None).
         wake_phrase: the keyphrase that wakes the robot.
         wake_threshold: keyphrase detection threshold; lower fires more readily (and falsely).
-        wake_min_fit: a detection whose phrase fits the sound worse than this per frame (mean
-            acoustic log-likelihood relative to the best senone, natural log) is ignored; None
-            takes every detection.
-        extra_pronunciations: word -> "PH ON ES" for words not in the CMU dictionary.
+        extra_pronunciations: word -> "PH ON ES" for words not in the CMU dictionary, or to
+            replace its pronunciations and the grammar's (``grammar.PRONUNCIATIONS``).
         second_pass: decode with the general language model to reject out-of-grammar speech.
         reject_margin: reject when the general model's acoustic fit per frame beats the
             grammar's by more than this (natural log units).
@@ -248,7 +236,6 @@ class SpeechRecognizer:
         vocabulary: Vocabulary | None = None,
         wake_phrase: str = DEFAULT_WAKE_PHRASE,
         wake_threshold: float = DEFAULT_WAKE_THRESHOLD,
-        wake_min_fit: float | None = DEFAULT_WAKE_MIN_FIT,
         extra_pronunciations: Mapping[str, str] | None = None,
         second_pass: bool = True,
         reject_margin: float = DEFAULT_REJECT_MARGIN,
@@ -266,7 +253,6 @@ class SpeechRecognizer:
         self.grammar = CommandGrammar.for_vocabulary(vocabulary)
         self.wake_phrase = " ".join(wake_phrase.lower().split())
         self.wake_threshold = wake_threshold
-        self.wake_min_fit = wake_min_fit
         self.reject_margin = reject_margin
         self.endpointer_window = endpointer_window
         self.endpointer_ratio = endpointer_ratio
@@ -368,25 +354,14 @@ class SpeechRecognizer:
                 decoder.process_raw(speech, full_utt=False)
                 if decoder.hyp() is not None:
                     decoder.end_utt()
-                    fit = _acoustic_per_frame(decoder)
-                    fit = round(fit, 3) if math.isfinite(fit) else None
-                    if fit is None or self.wake_min_fit is None or fit >= self.wake_min_fit:
-                        return self._woke(stream, segment, segment_start, ended, fit)
-                    logger.debug("wake phrase ignored: fit %.2f < %.2f", fit, self.wake_min_fit)
-                    segment = []  # search on: the next speech frame starts a new utterance
-                    continue
+                    return self._woke(stream, segment, segment_start, ended)
             if ended and segment:
                 decoder.end_utt()
                 segment = []
         return None
 
     def _woke(
-        self,
-        stream: _SpeechStream,
-        segment: list[bytes],
-        segment_start: float,
-        ended: bool,
-        fit: float | None,
+        self, stream: _SpeechStream, segment: list[bytes], segment_start: float, ended: bool
     ) -> WakeEvent:
         words = [s for s in self._decoder.seg() or () if not s.word.startswith("<")]
         audio = b"".join(segment)
@@ -402,7 +377,6 @@ class SpeechRecognizer:
             start_s=round(segment_start + start_frame * _FRAME_S, 3),
             end_s=round(segment_start + end_frame * _FRAME_S, 3),
             detected_s=round(stream.now_s, 3),
-            fit=fit,
         )
         logger.debug("woke: %s", event)
         return event

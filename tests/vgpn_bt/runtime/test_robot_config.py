@@ -20,10 +20,8 @@ def test_the_sample_turtlebot2_config_loads():
     # the camera 0.60 m up, optical axis pitched up 15 degrees
     assert config.T_base_camera[2, 3] == pytest.approx(0.60)
     assert np.degrees(np.arcsin(config.T_base_camera[2, 2])) == pytest.approx(15.0)
-    # the wake word's two checks reach the recogniser
-    assert recognizer_options(config) == {
-        "wake_phrase": "hey robot", "wake_threshold": 1e-40, "wake_min_fit": -8.0,
-    }
+    # the wake word's settings reach the recogniser
+    assert recognizer_options(config) == {"wake_phrase": "hey robot", "wake_threshold": 1e-40}
 
 
 @pytest.mark.parametrize(("text", "field", "problem"), [
@@ -35,7 +33,6 @@ def test_the_sample_turtlebot2_config_loads():
     ("tree: {tick_hz: 1000}", "tree.tick_hz", "outside"),
     ("camera: {mount: {xyz: [0, 0]}}", "camera.mount", "T_base_camera"),
     ("base: {initial_pose: [0, 0]}", "base.initial_pose", "[x, y, theta]"),
-    ("speech: {wake_min_fit: 2}", "speech.wake_min_fit", "must be <= 0"),
     ("- just a list", "-", "mapping of sections"),
 ])
 def test_errors_name_the_file_and_field(tmp_path, text, field, problem):

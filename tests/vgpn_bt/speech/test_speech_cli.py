@@ -45,7 +45,6 @@ def test_listen_wakes_transcribes_and_parses(tmp_path, capsys, speak):
     assert code == 0
     assert out["woke"] is True
     assert abs(out["wake_s"] - (1.0 + speech_bounds(phrase)[1])) < 0.25
-    assert -8.0 <= out["wake_fit"] <= 0.0  # the phrase fits the sound (recogniser default)
     assert out["transcript"] == "go to that black chair"
     assert out["ok"] is True
     assert out["canonical"] == "goto(chair, black, that)"
@@ -60,7 +59,7 @@ def test_listen_no_wake_on_the_human_recording(tmp_path, capsys):
 
     assert code == 0
     assert out["woke"] is None  # no wake word was looked for
-    assert out["wake_s"] is None and out["wake_fit"] is None
+    assert out["wake_s"] is None
     assert out["transcript"] == "go forward ten meters"
     assert out["canonical"] == "move(forward, 10, meter)"
 

@@ -14,7 +14,7 @@ from vgpn_bt.speech.dictionary import (
     load_cmudict,
     restricted_dictionary,
 )
-from vgpn_bt.speech.grammar import PRONUNCIATIONS, CommandGrammar, GrammarError
+from vgpn_bt.speech.grammar import CommandGrammar, GrammarError
 
 WORLD = Vocabulary.of(categories=["chair", "door", "coffee table"], attributes=["black", "red"])
 
@@ -102,13 +102,6 @@ def test_every_grammar_word_is_pronounced_with_all_variants():
     assert pronunciations["the"] == ("DH AH", "DH IY")
     text = dictionary_text(pronunciations)
     assert "the(2) DH IY" in text
-
-
-def test_the_grammar_fixes_the_stressed_demonstrative():
-    # "that" is the pointing cue; its weak form DH AH T is "the" plus a stop's closure.
-    assert load_cmudict()["that"] == ("DH AE T", "DH AH T")
-    assert PRONUNCIATIONS["that"] == "DH AE T"
-    assert "that" in CommandGrammar.for_vocabulary(WORLD).vocabulary_words
 
 
 def test_a_missing_pronunciation_names_every_word():

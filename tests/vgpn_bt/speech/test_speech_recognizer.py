@@ -9,7 +9,7 @@ import pytest
 from vgpn_bt.language.vocabulary import Vocabulary
 from vgpn_bt.speech.audio import PcmSource
 from vgpn_bt.speech.dictionary import MissingPronunciation
-from vgpn_bt.speech.recognizer import DEFAULT_WAKE_MIN_FIT, SpeechRecognizer
+from vgpn_bt.speech.recognizer import SpeechRecognizer
 from vgpn_bt.speech.synthetic import (
     ESPEAK_KLATT,
     FLITE_RMS,
@@ -176,29 +176,25 @@ def test_no_wake_in_minutes_of_speech_without_the_phrase(recognizer, speak):
     assert recognizer.wait_for_wake(source) is None
 
 
-def test_a_wake_phrase_that_does_not_fit_the_sound_is_ignored(recognizer, speak):
-    # "Hey, did anyone see where the robot went?" fires the keyphrase search over "hey ...
-    # robot"; the phrase fits those frames badly, so the search goes on and finds the real one.
-    question = silence(0.5) + speak("Hey, did anyone see where the robot went?")
-    _, question_end = speech_bounds(question)
-    wake_file, phrase_end = _wake_file(speak, "go to that black chair", FLITE_SLT)
-    pcm = question + silence(0.6) + wake_file
-    question_s = len(question + silence(0.6)) / 32000
-
-    loose = SpeechRecognizer(wake_min_fit=None, second_pass=False)
-    loose.reset()
-    false_wake = loose.wait_for_wake(PcmSource(pcm))
-    assert false_wake is not None and false_wake.end_s <= question_end + 0.1, false_wake
-    assert false_wake.fit < DEFAULT_WAKE_MIN_FIT
-
-    source = PcmSource(pcm)
+@FLITE_VOICES
+def test_the_wake_phrase_is_heard_after_other_speech_in_one_breath(recognizer, speak, voice):
+    pcm = silence(0.5) + speak("okay listen to me now hey robot go to that chair", voice)
+    source = PcmSource(pcm + silence(1.0))
     recognizer.reset()
+
     wake = recognizer.wait_for_wake(source)
     transcript = recognizer.recognize_command(source)
 
-    assert wake is not None and abs(wake.end_s - (question_s + phrase_end)) < 0.25, wake
-    assert DEFAULT_WAKE_MIN_FIT <= wake.fit <= 0.0
-    assert transcript.ok and transcript.text == "go to that black chair", transcript
+    assert wake is not None and wake.end_s > 1.0, wake  # after "okay listen to me now"
+    assert transcript.ok and transcript.text == "go to that chair", transcript
+
+
+def test_that_is_the_stressed_demonstrative_unless_told_otherwise(recognizer):
+    assert recognizer.pronunciations["that"] == ("DH AE T",)
+    assert recognizer.pronunciations["the"] == ("DH AH", "DH IY")
+
+    weak = SpeechRecognizer(extra_pronunciations={"that": "DH AH T"}, second_pass=False)
+    assert weak.pronunciations["that"] == ("DH AH T",)
 
 
 def test_timeout_when_nothing_is_said_after_waking(recognizer, speak):
