@@ -16,6 +16,13 @@ goal may lead down stairs, and only a person can tell.
 Pose: the map pose is the odometry composed with ``T_map_odom``, fixed when the service
 starts from ``initial_pose`` (or later by ``set_pose``). A robot must never move blind: if the
 odometry stops updating for ``odometry_timeout_s`` the goal is aborted and the base stopped.
+
+Hold: ``hold(reason)`` keeps the base still without ending the job (the robot speaks and cannot
+hear "stop"). While any hold is on, each control cycle commands zero velocity and the job
+waits; its clocks stand still, because every job deadline (the goal timeout, the progress
+checker, motion and recovery deadlines, a wait) is read on :class:`HoldClock`, the monotonic
+time with the held time taken out. ``release(reason)`` lets it go on. Cancel, pre-emption,
+``stop`` and the safety monitor work as ever while held.
 """
 
 from __future__ import annotations
@@ -24,6 +31,8 @@ import logging
 import math
 import threading
 import time
+from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -74,6 +83,7 @@ class NavigationResult:
         position_error: distance (m) from the final pose to the goal.
         yaw_error: heading error (rad) at the end.
         duration_s: from send to end.
+        held_s: of which the time it was held (:meth:`NavigationService.hold`).
         recoveries: recoveries run.
         trips: safety trips during the goal.
         plans: every plan made for it.
@@ -90,6 +100,7 @@ class NavigationResult:
     position_error: float = math.nan
     yaw_error: float = math.nan
     duration_s: float = 0.0
+    held_s: float = 0.0
     recoveries: list[str] = field(default_factory=list)
     trips: list[SafetyTrip] = field(default_factory=list)
     plans: list[Plan] = field(default_factory=list)
@@ -110,10 +121,48 @@ class NavigationResult:
             "position_error": self.position_error,
             "yaw_error": self.yaw_error,
             "duration_s": self.duration_s,
+            "held_s": self.held_s,
             "recoveries": list(self.recoveries),
             "trips": [f"{t.kind}:{t.side}" for t in self.trips],
             "plot": None if self.plot is None else str(self.plot),
         }
+
+
+class HoldClock:
+    """Monotonic time that stands still while held: the clock of the navigation's jobs.
+
+    Args:
+        clock: the underlying monotonic clock (s).
+    """
+
+    def __init__(self, clock: Callable[[], float] = time.monotonic) -> None:
+        self._clock = clock
+        self._held_total = 0.0
+        self._held_since: float | None = None
+
+    @property
+    def held(self) -> bool:
+        """Standing still now."""
+        return self._held_since is not None
+
+    def hold(self) -> None:
+        """Stop the clock (no-op when it is stopped)."""
+        if self._held_since is None:
+            self._held_since = self._clock()
+
+    def release(self) -> None:
+        """Let the clock run again (no-op when it runs)."""
+        if self._held_since is not None:
+            self._held_total += self._clock() - self._held_since
+            self._held_since = None
+
+    def now(self) -> float:
+        """The time (s): the underlying clock's, less all the time held."""
+        now = self._clock()
+        held = self._held_total
+        if self._held_since is not None:
+            held += now - self._held_since
+        return now - held
 
 
 @dataclass
@@ -121,6 +170,7 @@ class _Job:
     result: NavigationResult
     check_yaw: bool
     started: float
+    clock_started: float
     motion: Motion | None = None
     recovery: Motion | None = None
     recovery_index: int = 0
@@ -231,6 +281,8 @@ class NavigationService:
             keep_distance=self.config.bump_mark_keep_distance,
         )
         self.loop_stats = LoopStats()
+        self._holds: Counter[str] = Counter()
+        self._clock = HoldClock()
 
     # -- lifecycle --------------------------------------------------------------------
 
@@ -372,6 +424,47 @@ class NavigationService:
             check_yaw = self._check_yaw_of.get(last.goal_id, self.config.check_yaw)
         return self.send_goal(last.goal, check_yaw=check_yaw)
 
+    def hold(self, reason: str) -> None:
+        """Keep the base still for ``reason`` (e.g. "speaking") until :meth:`release`.
+
+        The running job (if any) stops at once and waits: not cancelled, not failed, and its
+        clocks do not run. Holds count per reason: each one needs its release. A hold with
+        nothing running does nothing but hold the next job too.
+        """
+        with self._lock:
+            self._holds[reason] += 1
+            if not self._clock.held:
+                self._clock.hold()
+                log.info("navigation: held (%s)", reason)
+            if self.lifecycle.running:
+                self.safety.set_velocity(0.0, 0.0)  # now, not at the next control cycle
+        self._wake.set()
+
+    def release(self, reason: str) -> None:
+        """End one :meth:`hold` for ``reason``; the job goes on when no hold is left.
+
+        Raises:
+            ValueError: the service is not held for ``reason``.
+        """
+        with self._lock:
+            if self._holds.get(reason, 0) <= 0:
+                raise ValueError(
+                    f"release({reason!r}): not held for it (held for: {sorted(self._holds)})"
+                )
+            self._holds[reason] -= 1
+            if self._holds[reason] == 0:
+                del self._holds[reason]
+            if not self._holds and self._clock.held:
+                self._clock.release()
+                log.info("navigation: released (%s)", reason)
+        self._wake.set()
+
+    @property
+    def held(self) -> tuple[str, ...]:
+        """The reasons the service is held for (sorted; empty: not held)."""
+        with self._lock:
+            return tuple(sorted(self._holds))
+
     def cancel(self) -> bool:
         """Cancel the running goal (the base stops). Returns False when none was running."""
         with self._lock:
@@ -399,18 +492,21 @@ class NavigationService:
                 self._done.wait(remaining)
 
     def feedback(self) -> dict[str, Any]:
-        """State, distance to the goal and recoveries so far (for the tree's blackboard)."""
+        """State, distance to the goal, recoveries so far and the holds (for the tree's
+        blackboard; ``held`` lists the reasons the base is held still for)."""
         with self._lock:
             job = self._job
             pose = self.pose()
+            held = sorted(self._holds)
             if job is None:
-                return {"state": self.status, "pose": [pose.x, pose.y, pose.theta]}
+                return {"state": self.status, "pose": [pose.x, pose.y, pose.theta], "held": held}
             return {
                 "state": self.status,
                 "goal_id": job.result.goal_id,
                 "pose": [pose.x, pose.y, pose.theta],
                 "distance_remaining": pose.distance_to(job.result.goal),
                 "recoveries": len(job.result.recoveries),
+                "held": held,
             }
 
     # -- internals --------------------------------------------------------------------
@@ -428,7 +524,11 @@ class NavigationService:
             if forgot:
                 self._rebuild_costmap()
             self._job = _Job(
-                result=result, check_yaw=check_yaw, started=time.monotonic(), motion=motion
+                result=result,
+                check_yaw=check_yaw,
+                started=time.monotonic(),
+                clock_started=self._clock.now(),
+                motion=motion,
             )
             self._results[goal_id] = result
             self._check_yaw_of[goal_id] = check_yaw
@@ -468,6 +568,7 @@ class NavigationService:
         result.position_error = pose.distance_to(result.goal)
         result.yaw_error = abs(wrap_angle(result.goal.theta - pose.theta))
         result.duration_s = time.monotonic() - job.started
+        result.held_s = max(result.duration_s - (self._clock.now() - job.clock_started), 0.0)
         {
             "succeeded": self.lifecycle.arrive,
             "aborted": self.lifecycle.abort,
@@ -536,6 +637,8 @@ class NavigationService:
         return job is not None and job.pending_trip is not None
 
     def _tick(self, now: float, dt: float) -> None:
+        """One control cycle (lock held). ``now`` is the monotonic time, for the odometry's
+        age; the job's own deadlines are read on the hold clock."""
         job = self._job
         if job is None or not self.lifecycle.running:
             return
@@ -546,7 +649,8 @@ class NavigationService:
         if now - last_odometry > self.config.odometry_timeout_s:
             self._finish("aborted", "no_odometry")
             return
-        if now - job.started > self.config.goal_timeout_s:
+        job_now = self._clock.now()
+        if job_now - job.clock_started > self.config.goal_timeout_s:
             self._finish("aborted", "timeout")
             return
         if self.bump_marks.expire():
@@ -566,16 +670,20 @@ class NavigationService:
         if self.safety.wheel_dropped:
             self._finish("aborted", "wheel_drop")
             return
+        if self._holds:
+            self.safety.set_velocity(0.0, 0.0)
+            self.controller.reset()  # the base is at rest: accelerate from zero on release
+            return
         state = self.lifecycle.state
         if state == "planning":
             self._plan(job, pose)
         elif state == "following":
             if job.result.kind == "goal":
-                self._follow(job, pose, now, dt)
+                self._follow(job, pose, job_now, dt)
             else:
-                self._move(job, pose, now)
+                self._move(job, pose, job_now)
         elif state == "recovering":
-            self._recover(job, pose, now)
+            self._recover(job, pose, job_now)
 
     def _mark_bump(self, pose: Pose2D, side: str) -> None:
         """Put what the bumper hit into the costmap, so replanning goes around it.

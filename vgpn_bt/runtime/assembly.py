@@ -5,8 +5,10 @@ Devices in - a started Kobuki driver, a camera, an audio stream (or none: text i
 estimator - and the services, the loaded tree and its runner out, with the robot config applied
 the same way in every mode: its speed limits on the navigation service, its wake phrase and
 threshold on the recogniser, its voice on the speaker, its camera mount, start pose, tree file
-and tick rate. The simulator and the rig load ``config/turtlebot2.yaml`` (or the config they are
-given) and replace only what a scenario defines: the world, the start pose, the tree.
+and tick rate. While the robot speaks it cannot hear "stop", so the navigation holds the base
+still (:func:`hold_while_speaking`). The simulator and the rig load ``config/turtlebot2.yaml``
+(or the config they are given) and replace only what a scenario defines: the world, the start
+pose, the tree.
 
 Two steps, so that bad input fails before any device starts::
 
@@ -50,6 +52,8 @@ logger = logging.getLogger(__name__)
 DEFAULT_CONFIG = PACKAGE_ROOT / "config" / "turtlebot2.yaml"
 #: How long the Kobuki may take from opening its port to streaming.
 BASE_START_TIMEOUT_S = 5.0
+#: The navigation hold's reason while the robot speaks.
+SPEAKING = "speaking"
 
 
 class DeviceStartError(RuntimeError):
@@ -124,6 +128,29 @@ def navigation_service(config: RobotConfig, base: Any, costmap: Any, *,
                              motion=limited_motion(**limits), objects=objects,
                              config=NavigationConfig(
                                  bump_mark_lifetime_s=config.bump_mark_lifetime_s))
+
+
+def hold_while_speaking(navigation: Any) -> Callable[[bool], None]:
+    """A speaking listener for the Speaker that holds the navigation while the robot speaks.
+
+    The listener is paused while the robot speaks, so a "stop" said then is not heard: a robot
+    that cannot hear "stop" does not move. The job waits (its clocks stand still) and goes on
+    once the prompt has been said and the robot hears again.
+
+    Args:
+        navigation: the ``NavigationService`` (``hold``/``release``).
+
+    Returns:
+        ``callback(speaking)`` for ``Speaker.add_speaking_listener``.
+    """
+
+    def on_speaking(speaking: bool) -> None:
+        if speaking:
+            navigation.hold(SPEAKING)
+        else:
+            navigation.release(SPEAKING)
+
+    return on_speaking
 
 
 def recognizer_options(config: RobotConfig) -> dict[str, Any]:
@@ -285,12 +312,14 @@ class RuntimeBuilder:
             health = {"base": base_streaming(base),
                       **({} if listener is None else {"microphone": listener_alive(listener)}),
                       **(device_health or {})}
+            speaker = Speaker(voice=config.voice, cache_dir=tts_dir, play=play,
+                              listener=listener)
+            speaker.add_speaking_listener(hold_while_speaking(navigation))
             services = Services(
                 executor=executor,
                 speech=speech,
                 parser=parser,
-                speaker=Speaker(voice=config.voice, cache_dir=tts_dir, play=play,
-                                listener=listener),
+                speaker=speaker,
                 prompts=PromptCatalogue.load(),
                 camera=camera,
                 estimator=estimator,

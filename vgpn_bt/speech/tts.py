@@ -4,6 +4,10 @@ espeak-ng exits 0 even when it cannot reach a sound card (reference/speech-nlu.m
 Speaker always synthesises to a file and plays that file itself through sounddevice, only when
 PortAudio lists an output device; otherwise it logs what it would have said. Synthesised WAVs
 are cached by (voice, rate, text), so the catalogue's prompts are made once.
+
+While it speaks the robot is deaf (the listener is paused so that it does not hear itself);
+speaking listeners (:meth:`Speaker.add_speaking_listener`) are told just before and just after,
+so that the navigation can hold the base still while "stop" cannot be heard.
 """
 
 from __future__ import annotations
@@ -14,6 +18,7 @@ import shutil
 import subprocess
 import tempfile
 import threading
+from collections.abc import Callable
 from concurrent.futures import Future, ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -96,7 +101,16 @@ class Speaker:
         self._play = play
         self._worker = ThreadPoolExecutor(max_workers=1, thread_name_prefix="vgpn-tts")
         self._lock = threading.Lock()
+        self._speaking_listeners: list[Callable[[bool], None]] = []
         self.history: list[Spoken] = []
+
+    def add_speaking_listener(self, callback: Callable[[bool], None]) -> None:
+        """Call ``callback(True)`` before each utterance, before the listener is paused, and
+        ``callback(False)`` after it, once the listener hears again (also when playing fails).
+
+        Called on the speaking thread; an exception in a callback is logged, never raised.
+        """
+        self._speaking_listeners.append(callback)
 
     def _check_voice(self, voice: str) -> None:
         # espeak-ng falls back to its default voice, silently and with exit 0, on a bad name.
@@ -186,21 +200,33 @@ class Speaker:
         samples, rate = read_wav(path)
         duration = samples.shape[0] / rate
         device = self._output_available()
-        if self.listener is not None:
-            self.listener.pause()
+        # Told before the robot goes deaf and after it hears again: the whole deaf time.
+        self._tell_speaking(True)
         try:
-            if device:
-                import sounddevice
-
-                sounddevice.play(samples, samplerate=rate, blocking=True)
-            else:
-                logger.info("say (no sound device, not played): %s", text)
-        finally:
             if self.listener is not None:
-                self.listener.resume()
+                self.listener.pause()
+            try:
+                if device:
+                    import sounddevice
+
+                    sounddevice.play(samples, samplerate=rate, blocking=True)
+                else:
+                    logger.info("say (no sound device, not played): %s", text)
+            finally:
+                if self.listener is not None:
+                    self.listener.resume()
+        finally:
+            self._tell_speaking(False)
         spoken = Spoken(text=" ".join(text.split()), wav=path, played=device, duration_s=duration)
         self.history.append(spoken)
         return spoken
+
+    def _tell_speaking(self, speaking: bool) -> None:
+        for callback in list(self._speaking_listeners):
+            try:
+                callback(speaking)
+            except Exception:
+                logger.exception("speaking listener %r failed (speaking=%s)", callback, speaking)
 
     def _output_available(self) -> bool:
         if self._play is False:

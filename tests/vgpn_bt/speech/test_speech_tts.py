@@ -137,3 +137,53 @@ def test_what_the_robot_says_is_what_the_recogniser_hears(tmp_path, recognizer):
     transcript = recognizer.transcribe(PcmSource(audio), wake=False)
 
     assert transcript.text == "turn around" and transcript.ok
+
+
+class PauseRecorder:
+    """A Pausable that writes its calls into a shared list (the order is what is tested)."""
+
+    def __init__(self, calls: list, *, fail_pause: bool = False) -> None:
+        self.calls = calls
+        self.fail_pause = fail_pause
+
+    def pause(self) -> None:
+        self.calls.append("pause")
+        if self.fail_pause:
+            raise RuntimeError("the microphone is gone")
+
+    def resume(self) -> None:
+        self.calls.append("resume")
+
+
+def test_speaking_listeners_are_told_around_the_whole_deaf_time(tmp_path):
+    calls: list = []
+    speaker = Speaker(cache_dir=tmp_path, listener=PauseRecorder(calls), play=False)
+
+    def broken(speaking: bool) -> None:
+        raise RuntimeError("a broken listener")
+
+    speaker.add_speaking_listener(lambda speaking: calls.append(("speaking", speaking)))
+    speaker.add_speaking_listener(broken)  # logged; the robot still speaks
+    speaker.add_speaking_listener(lambda speaking: calls.append(("second", speaking)))
+    spoken = speaker.say_prompt("busy")
+
+    assert calls == [("speaking", True), ("second", True), "pause", "resume",
+                     ("speaking", False), ("second", False)]
+    assert spoken.text == speaker.catalogue.text("busy")
+    assert spoken.wav.exists() and spoken.duration_s > 1.0
+
+
+def test_speaking_listeners_hear_the_end_when_speaking_fails(tmp_path):
+    calls: list = []
+    speaker = Speaker(cache_dir=tmp_path, listener=PauseRecorder(calls, fail_pause=True),
+                      play=False)
+    speaker.add_speaking_listener(lambda speaking: calls.append(("speaking", speaking)))
+
+    with pytest.raises(RuntimeError, match="microphone"):
+        speaker.say("Stopping.")
+    assert calls == [("speaking", True), "pause", ("speaking", False)]
+
+    calls.clear()  # a synthesis error comes before anything is said: nobody is told
+    with pytest.raises(TtsError, match="empty"):
+        speaker.say("   ")
+    assert calls == []
