@@ -409,17 +409,22 @@ class NavigationService:
         """Send the last navigation goal again (after a recovery). Returns the new goal id.
 
         Raises:
-            RuntimeError: no navigation goal was sent yet, or the last one ended at a cliff or
-                a wheel drop (its way may lead down stairs: never sent again by itself).
+            RuntimeError: no navigation goal was sent yet, or it or a job after it (a turn, a
+                move, a recovery) ended at a cliff or a wheel drop (the way may lead down
+                stairs: never driven again by itself).
         """
         with self._lock:
-            goals = [r for r in self._results.values() if r.kind == "goal"]
+            results = list(self._results.values())  # in the order they were sent
+            goals = [r for r in results if r.kind == "goal"]
             if not goals:
                 raise RuntimeError("replan: no navigation goal was sent yet")
             last = goals[-1]
-            if last.reason in ENDING_HAZARDS:
+            since = results[results.index(last) :]
+            hazard = next((r for r in since if r.reason in ENDING_HAZARDS), None)
+            if hazard is not None:
                 raise RuntimeError(
-                    f"replan: goal {last.goal_id} ended at a {last.reason}; not sending it again"
+                    f"replan: {hazard.kind} {hazard.goal_id} ended at a {hazard.reason}; "
+                    f"not sending goal {last.goal_id} again"
                 )
             check_yaw = self._check_yaw_of.get(last.goal_id, self.config.check_yaw)
         return self.send_goal(last.goal, check_yaw=check_yaw)

@@ -115,3 +115,27 @@ def test_a_cliff_ends_the_goal_stops_the_base_and_never_replans(room, base_facto
         with pytest.raises(RuntimeError, match="cliff"):
             nav.replan()
         assert nav.bump_marks.points() == ()  # a cliff is not an obstacle to plan around
+
+
+@pytest.mark.timeout(60)
+def test_a_cliff_met_by_a_relative_motion_also_stops_replanning(room, base_factory):
+    static, world = room
+    fake, driver = base_factory(START, world)
+    with NavigationService(driver, static, initial_pose=START) as nav:
+        goal_id = nav.send_goal(GOAL)
+        assert wait_until(lambda: nav.status == "following" and fake.commanded[0] > 0, timeout=10)
+        assert nav.cancel()
+        assert nav.result_of(goal_id).reason == "canceled"
+
+        move = nav.move_by(0.5)
+        assert wait_until(lambda: fake.commanded[0] > 0, timeout=5)
+        fake.set_cliff(CENTRE)
+        assert nav.wait(timeout=5, goal_id=move) == "aborted"
+        assert nav.result_of(move).reason == "cliff"
+        fake.set_cliff(0)
+        assert wait_until(lambda: not nav.safety.active, timeout=5)
+
+        # The goal before it would lead the robot on from the edge: not sent again.
+        with pytest.raises(RuntimeError, match=f"move_by {move} ended at a cliff"):
+            nav.replan()
+        assert nav.goal_id == move and nav.status == "aborted"
