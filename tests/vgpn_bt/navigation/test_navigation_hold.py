@@ -12,22 +12,8 @@ from vgpn_bt.navigation.motions import MotionConfig, RecoveryConfig
 from vgpn_bt.navigation.service import HoldClock, NavigationConfig, NavigationService
 from vgpn_bt.world.frames import Pose2D
 
-
-class ManualClock:
-    """A clock that moves only when told."""
-
-    def __init__(self) -> None:
-        self.now = 100.0
-
-    def __call__(self) -> float:
-        return self.now
-
-    def advance(self, seconds: float) -> None:
-        self.now += seconds
-
-
-def true_pose(fake) -> Pose2D:
-    return Pose2D(*fake.true_pose)
+from .test_bump_marks import ManualClock
+from .test_navigation_closed_loop import true_pose
 
 
 def wait_for(condition, *, timeout: float, what: str) -> None:

@@ -1,5 +1,6 @@
 """The shipped tree over real parts: the Kobuki driver on the fake firmware's pty and the real
-navigation service on scene 1's map, ticked by the harness at about 20 Hz."""
+navigation service on scene 1's map, ticked by the harness at about 20 Hz; and what the one
+runtime builder makes for the simulator."""
 
 import time
 from dataclasses import dataclass
@@ -12,10 +13,15 @@ import pytest
 from drivers.kobuki.driver import KobukiDriver
 from drivers.kobuki.fake_firmware import FakeKobuki
 from vgpn_bt import decision
+from vgpn_bt.config import load_config
 from vgpn_bt.language.parser import CommandParser
 from vgpn_bt.navigation.costmap import Costmap
 from vgpn_bt.navigation.service import NavigationService
+from vgpn_bt.runtime.assembly import DEFAULT_CONFIG, RuntimeBuilder, start_base
 from vgpn_bt.runtime.localization import ServiceLocalization
+from vgpn_bt.runtime.simulation import scenario_config
+from vgpn_bt.sim.scenario import load_scenario
+from vgpn_bt.sim.world import SimWorld
 from vgpn_bt.testing import ScriptedSpeech, TreeHarness
 from vgpn_bt.world.frames import Pose2D
 from vgpn_bt.world.semantic_map import load_semantic_map
@@ -83,4 +89,39 @@ def real_base_tree():
                 part.shutdown()
             else:
                 part.stop()
+    py_trees.blackboard.Blackboard.clear()
+
+
+@pytest.fixture
+def sim_runtime_for(tmp_path):
+    """A factory: ``sim_runtime_for(scenario, config=DEFAULT_CONFIG)`` is (world, runtime) as
+    ``vgpn sim SCENARIO --text --config CONFIG`` builds them, not yet ticked: the simulator's
+    world and fake firmware, the real driver, the builder's services and tree (prompts are
+    synthesised, not played). All of it is closed after the test."""
+    from vgpn_bt.perception.estimator import OracleEstimator
+
+    opened: list[dict] = []
+
+    def build(scenario_path: Path, config_path: Path = DEFAULT_CONFIG):
+        scenario = load_scenario(scenario_path)
+        config = scenario_config(load_config(config_path), scenario)
+        world = SimWorld.from_scenario(scenario, T_base_camera=config.T_base_camera)
+        parts = {"world": world}
+        opened.append(parts)
+        parts["base"] = start_base(world.port)
+        parts["runtime"] = RuntimeBuilder(config).build(
+            base=parts["base"], camera=world.camera, audio=None,
+            estimator=OracleEstimator(world.camera.true_people),
+            semantic_map=world.semantic_map, occupancy=world.occupancy,
+            play=False, tts_dir=tmp_path / "tts",
+        )
+        return world, parts["runtime"]
+
+    yield build
+    for parts in opened:  # the runtime, then the driver, then the simulated world
+        if "runtime" in parts:
+            parts["runtime"].close()
+        if "base" in parts:
+            parts["base"].stop()
+        parts["world"].close()
     py_trees.blackboard.Blackboard.clear()

@@ -9,16 +9,9 @@ import time
 import py_trees
 import pytest
 
-from vgpn_bt.config import load_config
 from vgpn_bt.runtime.assembly import (
-    DEFAULT_CONFIG,
     SPEAKING,
-    RuntimeBuilder,
-    start_base,
 )
-from vgpn_bt.runtime.simulation import scenario_config
-from vgpn_bt.sim.scenario import load_scenario
-from vgpn_bt.sim.world import SimWorld
 from vgpn_bt.world.frames import Pose2D
 
 from .conftest import ROOT
@@ -30,29 +23,9 @@ SPEAKING_S = 1.0
 
 
 @pytest.fixture
-def sim_runtime(tmp_path):
+def sim_runtime(sim_runtime_for):
     """What ``vgpn sim move_forward.yaml --text`` builds, not yet ticked."""
-    from vgpn_bt.perception.estimator import OracleEstimator
-
-    scenario = load_scenario(SCENARIO)
-    config = scenario_config(load_config(DEFAULT_CONFIG), scenario)
-    world = SimWorld.from_scenario(scenario, T_base_camera=config.T_base_camera)
-    base = start_base(world.port)
-    runtime = None
-    try:
-        runtime = RuntimeBuilder(config).build(
-            base=base, camera=world.camera, audio=None,
-            estimator=OracleEstimator(world.camera.true_people),
-            semantic_map=world.semantic_map, occupancy=world.occupancy,
-            play=False, tts_dir=tmp_path / "tts",
-        )
-        yield world, runtime
-    finally:
-        if runtime is not None:
-            runtime.close()
-        base.stop()
-        world.close()
-        py_trees.blackboard.Blackboard.clear()
+    return sim_runtime_for(SCENARIO)
 
 
 class SpeakingRecorder:

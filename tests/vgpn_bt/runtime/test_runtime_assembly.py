@@ -17,10 +17,9 @@ import pytest
 from drivers.kobuki.kinematics import arc_to_velocity
 from vgpn_bt.behaviours.loader import TreeFileError
 from vgpn_bt.config import load_config
-from vgpn_bt.runtime.assembly import DEFAULT_CONFIG, RuntimeBuilder, describe, start_base
+from vgpn_bt.runtime.assembly import DEFAULT_CONFIG, RuntimeBuilder, describe
 from vgpn_bt.runtime.simulation import scenario_config
 from vgpn_bt.sim.scenario import load_scenario
-from vgpn_bt.sim.world import SimWorld
 
 ROOT = Path(__file__).resolve().parents[3]
 SCENARIOS = ROOT / "vgpn_bt" / "sim" / "data" / "scenarios"
@@ -48,30 +47,9 @@ def vgpn(*args, timeout=240):
 
 
 @pytest.fixture
-def sim_runtime(tmp_path):
+def sim_runtime(sim_runtime_for, tmp_path):
     """What ``vgpn sim turn_left.yaml --text --config slow.yaml`` builds, not yet ticked."""
-    from vgpn_bt.perception.estimator import OracleEstimator
-
-    scenario = load_scenario(SCENARIOS / "turn_left.yaml")
-    config = scenario_config(load_config(slow_config(tmp_path)), scenario)
-    builder = RuntimeBuilder(config)
-    world = SimWorld.from_scenario(scenario, T_base_camera=config.T_base_camera)
-    base = start_base(world.port)
-    runtime = None
-    try:
-        runtime = builder.build(
-            base=base, camera=world.camera, audio=None,
-            estimator=OracleEstimator(world.camera.true_people),
-            semantic_map=world.semantic_map, occupancy=world.occupancy,
-            play=False, tts_dir=tmp_path / "tts",
-        )
-        yield world, runtime
-    finally:
-        if runtime is not None:
-            runtime.close()
-        base.stop()
-        world.close()
-        py_trees.blackboard.Blackboard.clear()
+    return sim_runtime_for(SCENARIOS / "turn_left.yaml", slow_config(tmp_path))
 
 
 @pytest.mark.timeout(90)
