@@ -34,7 +34,7 @@ from pathlib import Path
 sys.path.insert(0, str(Path(__file__).resolve().parents[1]))
 sys.path.insert(0, str(Path(__file__).resolve().parent))
 
-from speech_bench import COMMANDS, OUT_OF_GRAMMAR, PROSE, print_misses  # noqa: E402
+from speech_bench import COMMANDS, OUT_OF_GRAMMAR, PROSE, print_misses, speech  # noqa: E402
 
 from vgpn_bt.speech import recognizer  # noqa: E402
 from vgpn_bt.speech.audio import SAMPLE_RATE, PcmSource  # noqa: E402
@@ -51,7 +51,6 @@ from vgpn_bt.speech.synthetic import (  # noqa: E402
     add_white_noise,
     silence,
     speech_bounds,
-    synthesize,
 )
 
 VOICES = (FLITE_SLT, FLITE_RMS)
@@ -133,12 +132,6 @@ class Bench:
     def __init__(self, *, quick: bool) -> None:
         self.quick = quick
         self.recognizer = SpeechRecognizer(noise_suppression=False)
-        self._speech: dict[tuple[str, str], bytes] = {}
-
-    def speech(self, text: str, voice: Voice) -> bytes:
-        if (text, voice.name) not in self._speech:
-            self._speech[(text, voice.name)] = synthesize(text, voice)
-        return self._speech[(text, voice.name)]
 
     def _heard(self, pcm: bytes, *, snr_db: float | None, seed: int, config: Config,
                result: SetResult) -> PcmSource:  # fmt: skip
@@ -161,7 +154,7 @@ class Bench:
         heard = {"snr_db": snr_db, "config": config, "result": result}
         # The same files and noise seeds as speech_bench.py.
         for index, command in enumerate(commands):
-            pcm = silence(0.5) + self.speech(command, voice) + silence(0.8)
+            pcm = silence(0.5) + speech(command, voice) + silence(0.8)
             transcript = self.recognizer.transcribe(
                 self._heard(pcm, seed=index, **heard), wake=False, fresh=False
             )
@@ -171,7 +164,7 @@ class Bench:
             else:
                 result.misses.append(f"{command!r} -> {transcript.text!r} ({transcript.error})")
         for index, sentence in enumerate(sentences):
-            pcm = silence(0.5) + self.speech(sentence, voice) + silence(0.8)
+            pcm = silence(0.5) + speech(sentence, voice) + silence(0.8)
             transcript = self.recognizer.transcribe(
                 self._heard(pcm, seed=100 + index, **heard), wake=False, fresh=False
             )
@@ -180,10 +173,10 @@ class Bench:
                 result.oog_accepted.append(f"{sentence!r} -> {transcript.text!r}")
             else:
                 result.oog_rejected += 1
-        phrase = self.speech("hey robot", voice)
+        phrase = speech("hey robot", voice)
         _, phrase_end = speech_bounds(phrase)
         for index, command in enumerate(commands):
-            pcm = silence(1.0) + phrase + silence(0.4) + self.speech(command, voice) + silence(1.0)
+            pcm = silence(1.0) + phrase + silence(0.4) + speech(command, voice) + silence(1.0)
             source = self._heard(pcm, seed=200 + index, **heard)
             self.recognizer.reset(normalisation=False)
             wake = self.recognizer.wait_for_wake(source)
@@ -194,7 +187,7 @@ class Bench:
             transcript = self.recognizer.recognize_command(source)
             result.e2e_exact += transcript.ok and transcript.text == command
         prose = PROSE[:2] if self.quick else PROSE
-        pcm = b"".join(self.speech(text, voice) + silence(0.6) for text in prose)
+        pcm = b"".join(speech(text, voice) + silence(0.6) for text in prose)
         source = self._heard(pcm, seed=300, **heard)
         result.prose_s = len(pcm) / (2 * SAMPLE_RATE)
         self.recognizer.reset(normalisation=False)

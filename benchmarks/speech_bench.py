@@ -22,6 +22,7 @@ recording ``goforward.raw``. Per voice set:
 from __future__ import annotations
 
 import argparse
+import functools
 import json
 import statistics
 import sys
@@ -143,6 +144,12 @@ VOICES = (FLITE_SLT, FLITE_RMS, ESPEAK, ESPEAK_KLATT)
 NOISY_SNR_DB = 20.0
 
 
+@functools.cache
+def speech(text: str, voice: Voice) -> bytes:
+    """``text`` said by ``voice``, synthesised once per run: every set hears the same audio."""
+    return synthesize(text, voice)
+
+
 @dataclass
 class SetResult:
     """Numbers for one voice set."""
@@ -232,13 +239,6 @@ class Bench:
         self.quick = quick
         self.recognizer = SpeechRecognizer()
         self.parser = CommandParser()
-        self._cache: dict[tuple[str, str], bytes] = {}
-
-    def speech(self, text: str, voice: Voice) -> bytes:
-        key = (text, voice.name)
-        if key not in self._cache:
-            self._cache[key] = synthesize(text, voice)
-        return self._cache[key]
 
     def _audio(self, pcm: bytes, noisy: bool, seed: int) -> bytes:
         return add_white_noise(pcm, snr_db=NOISY_SNR_DB, seed=seed) if noisy else pcm
@@ -258,13 +258,13 @@ class Bench:
         commands = COMMANDS[::3] if self.quick else COMMANDS
         for index, command in enumerate(commands):
             pcm = self._audio(
-                silence(0.5) + self.speech(command, voice) + silence(0.8), noisy, index
+                silence(0.5) + speech(command, voice) + silence(0.8), noisy, index
             )
             transcript = self._timed_transcribe(pcm, wake=False, result=result)
             self._score(result, command, transcript)
         sentences = OUT_OF_GRAMMAR[::3] if self.quick else OUT_OF_GRAMMAR
         for index, sentence in enumerate(sentences):
-            pcm = silence(0.5) + self.speech(sentence, voice) + silence(0.8)
+            pcm = silence(0.5) + speech(sentence, voice) + silence(0.8)
             transcript = self._timed_transcribe(
                 self._audio(pcm, noisy, 100 + index), wake=False, result=result
             )
@@ -302,10 +302,10 @@ class Bench:
             )
 
     def _wake_files(self, result: SetResult, voice: Voice, *, noisy: bool, commands) -> None:
-        phrase = self.speech("hey robot", voice)
+        phrase = speech("hey robot", voice)
         _, phrase_end = speech_bounds(phrase)
         for index, command in enumerate(commands):
-            pcm = silence(1.0) + phrase + silence(0.4) + self.speech(command, voice) + silence(1.0)
+            pcm = silence(1.0) + phrase + silence(0.4) + speech(command, voice) + silence(1.0)
             source = PcmSource(self._audio(pcm, noisy, 200 + index))
             self.recognizer.reset(normalisation=False)
             wake = self.recognizer.wait_for_wake(source)
@@ -321,7 +321,7 @@ class Bench:
     def _negatives(self, result: SetResult, voice: Voice, *, noisy: bool) -> None:
         prose = PROSE[:2] if self.quick else PROSE
         for texts, robot in ((prose, False), (ROBOT_PROSE, True)):
-            pcm = b"".join(self.speech(t, voice) + silence(0.6) for t in texts)
+            pcm = b"".join(speech(t, voice) + silence(0.6) for t in texts)
             pcm = self._audio(pcm, noisy, 300 + robot)
             seconds = len(pcm) / (2 * SAMPLE_RATE)
             source = PcmSource(pcm)
@@ -407,12 +407,6 @@ def _targets(rows: list[dict]) -> list[str]:
 def wake_sweep(thresholds: tuple[float, ...], *, quick: bool) -> list[dict]:
     """Wake hits and false wakes per threshold, clean and noisy, every voice (no second pass)."""
     rows = []
-    speech: dict[tuple[str, str], bytes] = {}
-
-    def said(text: str, voice: Voice) -> bytes:
-        if (text, voice.name) not in speech:
-            speech[(text, voice.name)] = synthesize(text, voice)
-        return speech[(text, voice.name)]
 
     commands = COMMANDS[::3] if quick else COMMANDS
     for threshold in thresholds:
@@ -421,10 +415,10 @@ def wake_sweep(thresholds: tuple[float, ...], *, quick: bool) -> list[dict]:
             hits = files = fires = 0
             seconds = 0.0
             for voice in VOICES:
-                phrase = said("hey robot", voice)
+                phrase = speech("hey robot", voice)
                 _, end = speech_bounds(phrase)
                 for index, command in enumerate(commands):
-                    pcm = silence(1.0) + phrase + silence(0.4) + said(command, voice)
+                    pcm = silence(1.0) + phrase + silence(0.4) + speech(command, voice)
                     pcm += silence(1.0)
                     if noisy:
                         pcm = add_white_noise(pcm, snr_db=NOISY_SNR_DB, seed=200 + index)
@@ -432,7 +426,7 @@ def wake_sweep(thresholds: tuple[float, ...], *, quick: bool) -> list[dict]:
                     wake = recognizer.wait_for_wake(PcmSource(pcm))
                     files += 1
                     hits += wake is not None and abs(wake.end_s - (1.0 + end)) < 0.3
-                pcm = b"".join(said(t, voice) + silence(0.6) for t in PROSE)
+                pcm = b"".join(speech(t, voice) + silence(0.6) for t in PROSE)
                 if noisy:
                     pcm = add_white_noise(pcm, snr_db=NOISY_SNR_DB, seed=300)
                 seconds += len(pcm) / (2 * SAMPLE_RATE)
