@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import re
 from pathlib import Path
 from typing import Any
 
@@ -12,24 +13,46 @@ class YamlFileError(Exception):
     """The file cannot be read or is not valid YAML; the message says which, and where."""
 
 
+class _Loader(yaml.SafeLoader):
+    """PyYAML's safe loader, reading ``1e-40`` as a number as YAML 1.2 (and people) do.
+
+    YAML 1.1's float needs a decimal point (``1.0e-40``); without one PyYAML reads a string,
+    which a field that wants a number then refuses.
+    """
+
+
+_Loader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?[0-9][0-9_]*[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
 def read_yaml(path: Path) -> Any:
     """The parsed document of a YAML file.
 
     Args:
-        path: the file.
+        path: the file (UTF-8).
 
     Returns:
         Whatever the document holds (callers validate its shape).
 
     Raises:
-        YamlFileError: "cannot read: <reason>" or "not valid YAML at line L, column C: <problem>".
+        YamlFileError: "cannot read: <reason>", "not UTF-8: byte 0xNN at offset N" or
+            "not valid YAML at line L, column C: <problem>".
     """
     try:
-        text = Path(path).read_text(encoding="utf-8")
+        data = Path(path).read_bytes()
     except OSError as error:
         raise YamlFileError(f"cannot read: {error.strerror or error}") from None
     try:
-        return yaml.safe_load(text)
+        text = data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise YamlFileError(
+            f"not UTF-8: byte 0x{data[error.start]:02x} at offset {error.start}"
+        ) from None
+    try:
+        return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as error:
         mark = getattr(error, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
