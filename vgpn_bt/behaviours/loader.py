@@ -29,6 +29,7 @@ format is the same, so a file also opens in Groot2.
 
 from __future__ import annotations
 
+import codecs
 import re
 import xml.parsers.expat
 from dataclasses import dataclass, field
@@ -41,6 +42,17 @@ from vgpn_bt.behaviours.registry import NodeRegistry
 
 _KEY = re.compile(r"^\{([^{}]+)\}$")
 _RESERVED_ATTRIBUTES = {"name", "ID", "_description"}
+_DECLARED_ENCODING = re.compile(rb"""^<\?xml[^>]*?\sencoding\s*=\s*["']([^"']*)["']""")
+_UTF8_NAMES = {"utf-8", "utf8", "us-ascii", "ascii"}  # ASCII text is UTF-8 too
+
+MAX_NODES = 10_000
+"""The most nodes a tree file may expand to. The shipped vgpn.xml builds 114 and takes 7 ms, so
+10 000 is ~90x any real tree (about 0.7 s to build), while SubTrees instantiated inside SubTrees
+multiply: 30 levels of two SubTrees each would build 2^30 nodes (hours, tens of GB)."""
+
+MAX_DEPTH = 100
+"""The deepest a built tree may nest (SubTree instances count their own levels). vgpn.xml is 14
+deep; building and ticking recurse once per level, and Python stops near 1000 frames."""
 
 
 class TreeFileError(ValueError):
@@ -107,6 +119,40 @@ def parse_xml(text: str, *, path: str) -> Element:
     return roots[0]
 
 
+def decode_tree_file(data: bytes, *, path: str) -> str:
+    """The text of a tree file's bytes, which must be UTF-8.
+
+    BehaviorTree.CPP and Groot2 read tree files with tinyxml2, which knows only UTF-8 whatever the
+    XML declaration says, so another encoding (declared or not) is refused rather than read here
+    as text that differs from what they show.
+
+    Raises:
+        TreeFileError: a UTF-16/32 file, a declared encoding other than UTF-8, bytes not UTF-8.
+    """
+    advice = "tree files are UTF-8 (as BehaviorTree.CPP and Groot2 read them): save it as UTF-8"
+    if data.startswith(codecs.BOM_UTF8):
+        data = data[len(codecs.BOM_UTF8):]
+    nul = data.find(b"\x00")
+    if nul >= 0:
+        raise TreeFileError(
+            path, data.count(b"\n", 0, nul) + 1, "",
+            f"holds a NUL byte at byte {nul} (UTF-16 or UTF-32?); {advice}",
+        )
+    declared = _DECLARED_ENCODING.match(data)
+    if declared and declared.group(1).decode("ascii", "replace").lower() not in _UTF8_NAMES:
+        raise TreeFileError(
+            path, 1, "", f"declares encoding {declared.group(1).decode('ascii', 'replace')!r}; "
+            f"{advice}",
+        )
+    try:
+        return data.decode("utf-8")
+    except UnicodeDecodeError as error:
+        raise TreeFileError(
+            path, data.count(b"\n", 0, error.start) + 1, "",
+            f"is not UTF-8: byte 0x{data[error.start]:02x} at byte {error.start}; {advice}",
+        ) from None
+
+
 @dataclass
 class TreeDocument:
     """The templates of a tree file and its includes.
@@ -138,6 +184,8 @@ def read_document(
     """
     templates: dict[str, Element] = {}
     root = _read_into(Path(path), templates, text=text, seen=set())
+    if not templates:
+        raise root.error("holds no <BehaviorTree> (nor includes a file that does)")
     main = root.attributes.get("main_tree_to_execute")
     if main is None:
         own = [child for child in root.children if child.tag == "BehaviorTree"]
@@ -158,9 +206,10 @@ def _read_into(
 ) -> Element:
     if text is None:
         try:
-            text = path.read_text(encoding="utf-8")
+            data = path.read_bytes()
         except OSError as error:
             raise TreeFileError(str(path), 0, "", f"cannot be read: {error.strerror}") from None
+        text = decode_tree_file(data, path=str(path))
     seen.add(path.resolve())
     root = parse_xml(text, path=str(path))
     if root.tag != "root":
@@ -231,14 +280,21 @@ class _Builder:
         self.registry = registry
         self.sources: dict[str, tuple[str, int]] = {}
         self.tags: dict[str, str] = {}
+        self.built = 0  # nodes started so far, counted before their children are built
 
     def build_template(
-        self, tree_id: str, *, prefix: str, substitutions: dict[str, str], stack: tuple[str, ...]
+        self,
+        tree_id: str,
+        *,
+        prefix: str,
+        substitutions: dict[str, str],
+        stack: tuple[str, ...],
+        depth: int,
     ) -> py_trees.behaviour.Behaviour:
         template = self.document.templates[tree_id]
         return self.build(
             template.children[0], prefix=prefix, substitutions=substitutions,
-            stack=(*stack, tree_id),
+            stack=(*stack, tree_id), depth=depth,
         )
 
     def build(
@@ -248,7 +304,9 @@ class _Builder:
         prefix: str,
         substitutions: dict[str, str],
         stack: tuple[str, ...],
+        depth: int,
     ) -> py_trees.behaviour.Behaviour:
+        """Build ``element`` (``depth`` levels below the root) and everything under it."""
         attributes = {
             key: self._substitute(value, substitutions)
             for key, value in element.attributes.items()
@@ -259,7 +317,18 @@ class _Builder:
             raise element.error("has no name attribute (every node must be named)")
         full_name = f"{prefix}{name}"
         if element.tag == "SubTree":
-            return self._build_subtree(element, full_name, attributes, stack)
+            return self._build_subtree(element, full_name, attributes, stack, depth)
+        self.built += 1
+        chain = f"SubTree chain {' -> '.join(stack)}" if len(stack) > 1 else f"in {stack[0]!r}"
+        if self.built > MAX_NODES:
+            raise element.error(
+                f"makes the tree larger than {MAX_NODES} nodes ({chain}): "
+                "SubTrees instantiated inside SubTrees multiply"
+            )
+        if depth > MAX_DEPTH:
+            raise element.error(
+                f"nests the tree deeper than {MAX_DEPTH} levels ({chain})"
+            )
         node_type = self.registry.get(element.tag)
         if node_type is None:
             raise element.error(
@@ -275,7 +344,9 @@ class _Builder:
             raise element.error(f"{node_type.kind} nodes need a child, has none")
         remap, params = self._arguments(element, node_type, attributes)
         children = [
-            self.build(child, prefix=prefix, substitutions=substitutions, stack=stack)
+            self.build(
+                child, prefix=prefix, substitutions=substitutions, stack=stack, depth=depth + 1
+            )
             for child in element.children
         ]
         if full_name in self.sources:
@@ -291,7 +362,12 @@ class _Builder:
             raise element.error(f"cannot be built: {error}") from None
 
     def _build_subtree(
-        self, element: Element, full_name: str, attributes: dict[str, str], stack: tuple[str, ...]
+        self,
+        element: Element,
+        full_name: str,
+        attributes: dict[str, str],
+        stack: tuple[str, ...],
+        depth: int,
     ) -> py_trees.behaviour.Behaviour:
         tree_id = attributes.pop("ID", None)
         if not tree_id:
@@ -307,7 +383,7 @@ class _Builder:
             raise element.error("takes no children")
         attributes.pop("_autoremap", None)
         return self.build_template(
-            tree_id, prefix=f"{full_name}/", substitutions=attributes, stack=stack
+            tree_id, prefix=f"{full_name}/", substitutions=attributes, stack=stack, depth=depth
         )
 
     @staticmethod
@@ -375,5 +451,7 @@ def load_tree(
     """
     document = read_document(path, text=text)
     builder = _Builder(document, registry)
-    root = builder.build_template(document.main_tree, prefix="", substitutions={}, stack=())
+    root = builder.build_template(
+        document.main_tree, prefix="", substitutions={}, stack=(), depth=1
+    )
     return LoadedTree(root=root, path=str(path), sources=builder.sources, tags=builder.tags)
