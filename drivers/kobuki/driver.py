@@ -8,9 +8,16 @@ Behaviour (fact sheet §2.2, §5, §6, §8), with what differs from kobuki_core 
 * the velocity target is sent as (speed, radius) with kobuki_core's conversion right away and
   again after every feedback frame; only while ``streaming`` -- in every other state the driver
   sends zero, so the base never moves on a link it has not identified;
+* the firmware keeps executing the last command it received, for ever: so a stop is a zero
+  *written*, never a command left unsent. On going stale, on a fault, on the watchdog, on
+  :meth:`KobukiDriver.stop` and on every :meth:`KobukiDriver.set_velocity` outside ``streaming``,
+  zero is written at once, and while the port is open but not streaming the reader writes zero
+  again every ``zero_resend_s`` (the receive line may be dead while the transmit line works);
 * watchdog: a target older than ``watchdog_s`` (0.6 s, kobuki_ros' cmd_vel timeout) becomes zero,
   since the firmware has no watchdog of its own;
-* no good frame for ``stale_after_s`` (0.1 s) -> ``stale``; the next good frame -> ``streaming``;
+* no good frame for ``stale_after_s`` (0.1 s) -> ``stale``, but only once the port has been
+  checked for bytes already waiting (a reader that was itself kept from running is not a dead
+  link); the next good frame -> ``streaming``;
 * the port going away -> ``disconnected``, reopened with exponential back-off (0.1 s .. 2 s);
 * bytes but no valid frame for ``not_kobuki_after_s`` -> ``faulted`` (:class:`NotAKobuki`).
 
@@ -137,6 +144,7 @@ class KobukiDriver:
         not_kobuki_after_s: bytes but no valid frame for this long after opening is a fault.
         reconnect_backoff_s: (first, longest) wait between attempts to reopen a lost port.
         read_timeout_s: the reader thread's poll period when the line is silent.
+        zero_resend_s: how often zero is written again while the port is open but not streaming.
     """
 
     def __init__(
@@ -150,6 +158,7 @@ class KobukiDriver:
         not_kobuki_after_s: float = 2.0,
         reconnect_backoff_s: tuple[float, float] = (0.1, 2.0),
         read_timeout_s: float = 0.025,
+        zero_resend_s: float = 0.05,
     ) -> None:
         self.port = port
         self.baudrate = baudrate
@@ -158,6 +167,7 @@ class KobukiDriver:
         self.not_kobuki_after_s = not_kobuki_after_s
         self.reconnect_backoff_s = reconnect_backoff_s
         self.read_timeout_s = read_timeout_s
+        self.zero_resend_s = zero_resend_s
         self.outputs = OutputRegister()
         self._odometry = DiffDriveOdometry(use_imu_heading=use_imu_heading)
         self._lock = threading.RLock()
@@ -175,6 +185,7 @@ class KobukiDriver:
         self._hazard = _HAZARD_CLEAR
         self._watchdog_tripped = False
         self._sent = (0, 0)
+        self._sent_at = 0.0  # host monotonic time of the latest velocity written
         self._last_frame = 0.0
         self._opened_at = 0.0
         self._bytes_since_open = 0
@@ -220,7 +231,8 @@ class KobukiDriver:
             if self._thread is not threading.current_thread():  # stop() from a listener
                 self._thread.join(timeout=2.0)
             self._thread = None
-        self._send(BaseControl(0, 0))
+        # A tty's close lets written bytes drain (the driver's closing_wait), so this zero leaves.
+        self._send_velocity((0.0, 0.0))
         self._close()
         self.connection.shutdown(reason="stopped")
 
@@ -255,9 +267,10 @@ class KobukiDriver:
     def set_velocity(self, linear: float, angular: float) -> None:
         """Drive at ``linear`` m/s and ``angular`` rad/s until the next call or the watchdog.
 
-        Sent at once while streaming, and again after every feedback frame. While a bumper or
-        cliff is active the forward part is sent as zero, while a wheel is dropped nothing moves
-        (see the module's safety notes); the target is kept and applies again after the release.
+        Sent at once while streaming, and again after every feedback frame; in any other state
+        zero is written instead. While a bumper or cliff is active the forward part is sent as
+        zero, while a wheel is dropped nothing moves (see the module's safety notes); the target
+        is kept and applies again after the release.
 
         Raises:
             ValueError: for a non-finite value (nothing is sent).
@@ -267,8 +280,7 @@ class KobukiDriver:
             self._target = (float(linear), float(angular))
             self._target_time = time.monotonic()
             self._watchdog_tripped = False
-            if self.connection.state == "streaming":
-                self._send_velocity(self._target)
+            self._send_velocity(self._velocity_to_send())
 
     def odometry(self) -> Odometry:
         """The latest odometry (pose in the odometry frame and velocities)."""
@@ -413,6 +425,11 @@ class KobukiDriver:
             arc = velocity_to_arc(*self._hazard_limited(velocity))
             if self._send(BaseControl(*arc)):
                 self._sent = arc
+                self._sent_at = time.monotonic()
+
+    def _velocity_to_send(self) -> tuple[float, float]:
+        """The target while streaming, zero in every other state (call under the lock)."""
+        return self._target if self.connection.state == "streaming" else (0.0, 0.0)
 
     def _hazard_limited(self, velocity: tuple[float, float]) -> tuple[float, float]:
         linear, angular = velocity
@@ -453,6 +470,7 @@ class KobukiDriver:
                 for frame in self._finder.feed(data):
                     self._handle_frame(frame, now)
             self._check_timers(now)
+            self._resend_zero_while_not_streaming()
             if self.connection.state == "faulted":
                 self._send(BaseControl(0, 0))
                 self._close()
@@ -520,8 +538,7 @@ class KobukiDriver:
         for event in events:  # before this frame's velocity: listeners hear of a bump first
             self._emit(event)
         with self._lock:
-            velocity = self._target if self.connection.state == "streaming" else (0.0, 0.0)
-            self._send_velocity(velocity)
+            self._send_velocity(self._velocity_to_send())
         if self.connection.state == "identifying":
             self._send(RequestExtra(REQUEST_IDENTITY))
 
@@ -548,9 +565,14 @@ class KobukiDriver:
 
     def _check_timers(self, now: float) -> None:
         state = self.connection.state
-        if state == "streaming" and now - self._last_frame > self.stale_after_s:
+        if (
+            state == "streaming"
+            and now - self._last_frame > self.stale_after_s
+            and not self._bytes_waiting()
+        ):
             with self._lock:
                 self._target = (0.0, 0.0)
+                self._send_velocity((0.0, 0.0))  # written before anyone hears of the loss
             self.connection.lost(
                 reason=f"no good frame from {self.port} for {self.stale_after_s:.2f} s"
             )
@@ -570,6 +592,27 @@ class KobukiDriver:
                 )
             )
         self._check_watchdog(now)
+
+    def _bytes_waiting(self) -> bool:
+        """Whether the port holds unread bytes (True when it cannot tell: read them first)."""
+        fd, port = self._fd, self._serial
+        if port is None:
+            return False
+        try:
+            if fd is None:
+                return port.in_waiting > 0
+            readable, _, _ = select.select([fd], [], [], 0.0)
+        except (serial.SerialException, OSError, ValueError):
+            return True  # the next read reports the loss
+        return bool(readable)
+
+    def _resend_zero_while_not_streaming(self) -> None:
+        """Outside ``streaming`` no frame is trusted to prompt a send: write zero on a timer."""
+        with self._lock:
+            if self.connection.state == "streaming" or self._serial is None:
+                return
+            if time.monotonic() - self._sent_at >= self.zero_resend_s:
+                self._send_velocity((0.0, 0.0))
 
     def _check_watchdog(self, now: float) -> None:
         with self._lock:
