@@ -24,3 +24,9 @@ navigation:
   max_linear: 0.3                # m/s
   max_angular: 1.0               # rad/s
   bump_mark_lifetime_s: 60.0     # s: how long an obstacle found by the bumper stays in the costmap
+  # The largest single motion, whoever asks (speech, a tree file, code); beyond it the robot
+  # says why it will not. Backing up is capped lower, and runs at 0.1 m/s at most: the bumper
+  # and cliff sensors face forward.
+  max_move_m: 10.0               # m forward
+  max_turn_deg: 360.0            # degrees, either way
+  max_backup_m: 2.0              # m backward

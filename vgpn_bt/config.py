@@ -8,21 +8,24 @@ Example (``config/turtlebot2.yaml``)::
     perception: {pose_model: openpose-mobilenet}
     world: {semantic_map: ../maps/home.yaml}
     tree: {file: ../trees/vgpn.xml, tick_hz: 20}
-    navigation: {max_linear: 0.3, max_angular: 1.0, bump_mark_lifetime_s: 60.0}
+    navigation: {max_linear: 0.3, max_angular: 1.0, bump_mark_lifetime_s: 60.0,
+                 max_move_m: 10.0, max_turn_deg: 360.0, max_backup_m: 2.0}
 
 Relative paths are relative to the config file. Every section and key is optional except
 ``world.semantic_map``; unknown keys are errors (a typo must not silently fall back to a
-default on a robot).
+default on a robot), and so are numbers that are not finite and empty words.
 """
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 
+from vgpn_bt.motion_limits import CONFIG_KEYS, MotionLimits
 from vgpn_bt.yaml_file import YamlFileError, read_yaml
 
 PACKAGE_ROOT = Path(__file__).resolve().parent.parent
@@ -59,8 +62,10 @@ class RobotConfig:
     max_linear: float = 0.3
     max_angular: float = 1.0
     bump_mark_lifetime_s: float = 60.0
+    motion_limits: MotionLimits = field(default_factory=MotionLimits)
 
 
+_NUMBER = (float, int)
 _SCHEMA: dict[str, dict[str, type | tuple]] = {
     "base": {"port": str, "initial_pose": list},
     "camera": {"uri": (str, type(None)), "mount": (dict, list)},
@@ -69,9 +74,13 @@ _SCHEMA: dict[str, dict[str, type | tuple]] = {
     "perception": {"pose_model": str},
     "world": {"semantic_map": str, "occupancy_map": (str, type(None))},
     "tree": {"file": str, "tick_hz": (float, int)},
-    "navigation": {"max_linear": (float, int), "max_angular": (float, int),
-                   "bump_mark_lifetime_s": (float, int)},
+    "navigation": {"max_linear": _NUMBER, "max_angular": _NUMBER,
+                   "bump_mark_lifetime_s": _NUMBER,
+                   **{name: _NUMBER for name in CONFIG_KEYS}},
 }
+#: Settings that must be above zero.
+_POSITIVE = ("speech.wake_threshold", "navigation.max_linear", "navigation.max_angular",
+             "navigation.bump_mark_lifetime_s", *CONFIG_KEYS.values())
 
 
 def load_config(path: str | Path) -> RobotConfig:
@@ -103,6 +112,9 @@ def load_config(path: str | Path) -> RobotConfig:
             expected = _SCHEMA[section][key]
             if not isinstance(value, expected) or isinstance(value, bool):
                 raise ConfigError(path, name, f"has the wrong type ({type(value).__name__})")
+            problem = _bad_value(value)
+            if problem:
+                raise ConfigError(path, name, problem)
             values[name] = value
 
     def resolve(name: str) -> Path | None:
@@ -127,10 +139,10 @@ def load_config(path: str | Path) -> RobotConfig:
     tick_hz = float(values.get("tree.tick_hz", 20.0))
     if not 0.5 <= tick_hz <= 200.0:
         raise ConfigError(path, "tree.tick_hz", f"{tick_hz} is outside 0.5..200 Hz")
-    for name in ("navigation.max_linear", "navigation.max_angular",
-                 "navigation.bump_mark_lifetime_s"):
+    for name in _POSITIVE:
         if name in values and values[name] <= 0:
             raise ConfigError(path, name, "must be positive")
+    limits = {name: float(values[key]) for name, key in CONFIG_KEYS.items() if key in values}
     return RobotConfig(
         path=path,
         port=values.get("base.port", "/dev/kobuki"),
@@ -149,4 +161,16 @@ def load_config(path: str | Path) -> RobotConfig:
         max_linear=float(values.get("navigation.max_linear", 0.3)),
         max_angular=float(values.get("navigation.max_angular", 1.0)),
         bump_mark_lifetime_s=float(values.get("navigation.bump_mark_lifetime_s", 60.0)),
+        motion_limits=MotionLimits(**limits),
     )
+
+
+def _bad_value(value: Any) -> str | None:
+    """Why a value (or anything inside it) can be no setting: a number that is not finite (a
+    NaN compares false with every limit) or an empty word; None when it is fine."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return f"must be a finite number, not {value}"
+    if isinstance(value, str) and not value.strip():
+        return "must not be empty"
+    items = value.values() if isinstance(value, dict) else value if isinstance(value, list) else ()
+    return next((problem for item in items if (problem := _bad_value(item))), None)

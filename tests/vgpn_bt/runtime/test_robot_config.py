@@ -34,6 +34,20 @@ def test_the_sample_turtlebot2_config_loads():
     ("camera: {mount: {xyz: [0, 0]}}", "camera.mount", "T_base_camera"),
     ("base: {initial_pose: [0, 0]}", "base.initial_pose", "[x, y, theta]"),
     ("- just a list", "-", "mapping of sections"),
+    # non-finite numbers and empty words are never a setting
+    ("base: {initial_pose: [.nan, .inf, 0]}", "base.initial_pose", "finite"),
+    ("navigation: {max_linear: .nan}", "navigation.max_linear", "finite"),
+    ("navigation: {bump_mark_lifetime_s: .nan}", "navigation.bump_mark_lifetime_s", "finite"),
+    ("camera: {mount: {xyz: [0, .inf, 0.6]}}", "camera.mount", "finite"),
+    ("speech: {wake_threshold: .nan}", "speech.wake_threshold", "finite"),
+    ("speech: {wake_phrase: ''}", "speech.wake_phrase", "empty"),
+    ("speech: {wake_phrase: '  '}", "speech.wake_phrase", "empty"),
+    ("base: {port: ''}", "base.port", "empty"),
+    # the motion caps
+    ("navigation: {max_move_m: 0}", "navigation.max_move_m", "positive"),
+    ("navigation: {max_turn_deg: .inf}", "navigation.max_turn_deg", "finite"),
+    ("navigation: {max_backup_m: -1}", "navigation.max_backup_m", "positive"),
+    ("navigation: {max_backup_m: two}", "navigation.max_backup_m", "wrong type"),
 ])
 def test_errors_name_the_file_and_field(tmp_path, text, field, problem):
     world = ROOT / "vgpn_bt" / "sim" / "data" / "worlds" / "scene1.yaml"
@@ -46,6 +60,19 @@ def test_errors_name_the_file_and_field(tmp_path, text, field, problem):
     assert raised.value.field == field
     assert str(raised.value).startswith(f"{path}: {field}: ")
     assert problem in str(raised.value)
+
+
+def test_the_motion_caps_default_to_10_m_360_degrees_and_2_m_back(tmp_path):
+    from vgpn_bt.motion_limits import MotionLimits
+
+    world = ROOT / "vgpn_bt" / "sim" / "data" / "worlds" / "scene1.yaml"
+    path = tmp_path / "robot.yaml"
+    path.write_text(f"world: {{semantic_map: {world}}}\n")
+    assert load_config(path).motion_limits == MotionLimits(10.0, 360.0, 2.0)
+    path.write_text(f"world: {{semantic_map: {world}}}\n"
+                    "navigation: {max_move_m: 3, max_turn_deg: 180, max_backup_m: 0.5}\n")
+    assert load_config(path).motion_limits == MotionLimits(3.0, 180.0, 0.5)
+    assert load_config(ROOT / "config" / "turtlebot2.yaml").motion_limits == MotionLimits()
 
 
 def test_the_configs_speed_limits_reach_the_controller_and_the_motions(tmp_path):
