@@ -9,9 +9,15 @@ class NotUnderstood(Exception):
     Args:
         reason: what is wrong, e.g. ``unknown object 'giraffe'``.
         word: the word at fault, when one is (for the robot's "no such object" prompt).
+        prompt: the prompt catalogue key that says why, when "not understood" would not (a
+            motion beyond its cap: ``too_far``).
+        fields: that prompt's placeholders.
     """
 
-    def __init__(self, reason: str, *, word: str | None = None) -> None:
+    def __init__(self, reason: str, *, word: str | None = None, prompt: str | None = None,
+                 fields: dict | None = None) -> None:
         super().__init__(reason)
         self.reason = reason
         self.word = word
+        self.prompt = prompt
+        self.fields = dict(fields or {})

@@ -51,7 +51,6 @@ class Lexicon:
         units: unit word -> (instruction unit, scale to that unit).
         unit_aliases: plural and short forms -> unit word.
         default_units: action -> the unit an amount without one is in.
-        limits: instruction unit -> largest amount accepted.
         contractions: contraction -> expansion.
         rewrites: (words, replacement, before_noun) rows, applied in order; a row whose
             ``before_noun`` is False is skipped when a noun-like word follows.
@@ -70,7 +69,6 @@ class Lexicon:
     units: dict[str, tuple[str, float]]
     unit_aliases: dict[str, str]
     default_units: dict[str, str]
-    limits: dict[str, float]
     contractions: dict[str, str]
     rewrites: tuple[tuple[str, str, bool], ...]
     polite_prefixes: tuple[str, ...]
@@ -147,7 +145,6 @@ class Lexicon:
             units=units,
             unit_aliases=dict(data["unit_aliases"]),
             default_units=dict(data["default_units"]),
-            limits={unit: float(limit) for unit, limit in data["limits"].items()},
             contractions=dict(data["contractions"]),
             rewrites=tuple(_rewrite(row) for row in data["rewrites"]),
             polite_prefixes=tuple(data["polite_prefixes"]),

@@ -76,11 +76,6 @@ unit_aliases:
 default_units:
   turn: degree
 
-# Largest amount accepted, per instruction unit; anything beyond is refused, not clipped.
-limits:
-  degree: 360
-  meter: 10
-
 # Contractions, expanded before anything else ("can't" -> "can not").
 contractions:
   "can't": "can not"

@@ -28,9 +28,14 @@ _TYPOGRAPHY = {
     "\u201c": '"',
     "\u201d": '"',
     "\u00b0": " degree ",
+    "\u2212": "-",  # the minus sign
+    "\u2013": "-",  # the en dash, a minus sign to some keyboards
 }
 _DECIMAL_POINT = re.compile(r"(?<=\d)\.(?=\d)")
 _NOT_WORD = re.compile(r"[^a-z0-9'\u0001]+")
+# A sign before a number that follows no word or number ("-5", "+ 2", "-.5"; not "5-6"):
+# punctuation is dropped, and "-5 meters" would become 5.
+_SIGNED_AMOUNT = re.compile(r"(?<![a-z0-9.])[-+]\s*\.?\d+(?:\.\d+)?")
 _INTENSIFIED = ("here", "there", "now")
 
 
@@ -67,7 +72,8 @@ class Normaliser:
             Lower-case ASCII words, numbers as digits: ``turn 90 degree leftward``.
 
         Raises:
-            NotUnderstood: not text, too long, letters outside English, or no command words.
+            NotUnderstood: not text, too long, letters outside English, a signed amount, or no
+                command words.
         """
         if not isinstance(text, str):
             raise NotUnderstood(f"expected text, got {type(text).__name__}")
@@ -77,6 +83,12 @@ class Normaliser:
                 f"too long for a command: {len(text)} characters (limit {MAX_CHARACTERS})"
             )
         ascii_text = _to_ascii(text).lower()
+        signed = _SIGNED_AMOUNT.search(ascii_text)
+        if signed:
+            raise NotUnderstood(
+                f"signed amount {signed.group()!r}: say the direction instead "
+                "(forward, back, left, right)"
+            )
         words = self._tokenise(ascii_text)
         if not words:
             raise NotUnderstood("no words in the command")

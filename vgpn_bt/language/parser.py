@@ -33,6 +33,7 @@ from vgpn_bt.language.slots import build_instruction
 from vgpn_bt.language.templates import TemplateTable
 from vgpn_bt.language.vocabulary import Vocabulary
 from vgpn_bt.language.words import CommandWords, spoken
+from vgpn_bt.motion_limits import MotionLimits
 
 logger = logging.getLogger(__name__)
 
@@ -56,6 +57,9 @@ class ParseResult:
         normalised: the words the parser read ("turn 90 degree leftward"), or None.
         source: which paths gave the instruction: "template+grammar", "template" or "grammar".
         unknown_word: the word the world does not know ("giraffe"), when that is the reason.
+        prompt: the prompt catalogue key that says why, when "not understood" would not
+            (``too_far``: a motion beyond its cap), or None.
+        prompt_fields: that prompt's placeholders.
     """
 
     text: str
@@ -68,6 +72,8 @@ class ParseResult:
     normalised: str | None = None
     source: str | None = None
     unknown_word: str | None = None
+    prompt: str | None = None
+    prompt_fields: dict | None = None
 
     def to_json(self) -> dict[str, Any]:
         """The ``vgpn parse --json`` object."""
@@ -82,6 +88,7 @@ class ParseResult:
             "normalised": self.normalised,
             "source": self.source,
             "unknown_word": self.unknown_word,
+            "prompt": self.prompt,
         }
 
 
@@ -107,6 +114,8 @@ class CommandParser:
         templates: a template file (default: the package's ``templates.yaml``).
         lexicon: a lexicon file (default: the package's ``lexicon.yaml``).
         pipeline: the spaCy pipeline (default: the shared one).
+        limits: the motion caps (default: the robot config's defaults, 10 m, 360 degrees, 2 m
+            back).
 
     Raises:
         TemplateError, LexiconError: a bad template or lexicon file.
@@ -119,9 +128,11 @@ class CommandParser:
         templates: str | Path | None = None,
         lexicon: str | Path | None = None,
         pipeline: SharedPipeline | None = None,
+        limits: MotionLimits | None = None,
     ) -> None:
         self.vocabulary = vocabulary if vocabulary is not None else Vocabulary.default()
         self.words = CommandWords(lexicon=Lexicon.load(lexicon), vocabulary=self.vocabulary)
+        self.limits = limits or MotionLimits()
         self.templates = TemplateTable.load(templates)
         self.pipeline = pipeline if pipeline is not None else shared_pipeline()
         self._normaliser = Normaliser(words=self.words)
@@ -207,12 +218,15 @@ class CommandParser:
             source=source,
         )
 
+    def _instruction(self, frame) -> Instruction:
+        return build_instruction(frame, words=self.words, limits=self.limits)
+
     def _template_answer(self, template, doc) -> _PathAnswer:
         if template is None:
             return _PathAnswer()
         try:
             frame = template.fill(doc, self.words.key)
-            return _PathAnswer(instruction=build_instruction(frame, words=self.words), read=True)
+            return _PathAnswer(instruction=self._instruction(frame), read=True)
         except NotUnderstood as error:
             return _PathAnswer(error=error, read=True)
 
@@ -222,7 +236,7 @@ class CommandParser:
         except NotUnderstood as error:
             return _PathAnswer(error=error, read=False)
         try:
-            return _PathAnswer(instruction=build_instruction(frame, words=self.words), read=True)
+            return _PathAnswer(instruction=self._instruction(frame), read=True)
         except NotUnderstood as error:
             return _PathAnswer(error=error, read=True)
 
@@ -283,4 +297,6 @@ def _rejected(
         error=error.reason,
         normalised=normalised,
         unknown_word=error.word,
+        prompt=error.prompt,
+        prompt_fields=error.fields or None,
     )

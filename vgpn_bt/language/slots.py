@@ -12,6 +12,7 @@ from dataclasses import dataclass, field
 from vgpn_bt.language.errors import NotUnderstood
 from vgpn_bt.language.instruction import ACTIONS, Instruction
 from vgpn_bt.language.words import CommandWords, spoken
+from vgpn_bt.motion_limits import MotionLimits, MotionRefused
 
 SLOTS = ("verb", "object", "attributes", "determiner", "place", "direction", "amount", "unit")
 
@@ -64,12 +65,20 @@ class Frame:
         setattr(self, slot, word)
 
 
-def build_instruction(frame: Frame, *, words: CommandWords) -> Instruction:
+def build_instruction(
+    frame: Frame, *, words: CommandWords, limits: MotionLimits | None = None
+) -> Instruction:
     """The Instruction a frame means, or the reason it means none.
+
+    Args:
+        frame: the words a parsing path found.
+        words: the lexicon and vocabulary in use.
+        limits: the motion caps (default: the robot config's defaults).
 
     Raises:
         NotUnderstood: a word the world does not know, a verb that cannot do the action, a
-            missing destination, direction or unit, or an amount out of range.
+            missing destination, direction or unit, or an amount out of range (beyond a cap:
+            with the ``too_far`` prompt).
     """
     lexicon = words.lexicon
     if frame.action not in ACTIONS:
@@ -82,7 +91,7 @@ def build_instruction(frame: Frame, *, words: CommandWords) -> Instruction:
         if any(getattr(frame, slot) for slot in SLOTS if slot != "verb"):
             raise NotUnderstood("stop takes nothing after it")
         return Instruction(action="stop")
-    return _motion(frame, words)
+    return _motion(frame, words, limits or MotionLimits())
 
 
 def _goto(frame: Frame, words: CommandWords) -> Instruction:
@@ -122,7 +131,7 @@ def _goto(frame: Frame, words: CommandWords) -> Instruction:
     )
 
 
-def _motion(frame: Frame, words: CommandWords) -> Instruction:
+def _motion(frame: Frame, words: CommandWords, limits: MotionLimits) -> Instruction:
     lexicon = words.lexicon
     action = frame.action
     if frame.object or frame.attributes or frame.determiner or frame.place:
@@ -145,11 +154,15 @@ def _motion(frame: Frame, words: CommandWords) -> Instruction:
     if unit != _INSTRUCTION_UNIT[action]:
         raise NotUnderstood(f"a {action} is measured in {_INSTRUCTION_UNIT[action]}s, not {unit}s")
     amount = round(float(frame.amount) * scale, _ROUNDING)
-    limit = lexicon.limits.get(unit)
     if amount <= 0:
         raise NotUnderstood(f"{action} by {frame.amount} {unit_word}: the amount must be positive")
-    if limit is not None and amount > limit:
-        raise NotUnderstood(f"{action} by {amount:g} {unit}s is beyond the limit of {limit:g}")
+    try:
+        if action == "turn":
+            limits.check_turn(amount)
+        else:
+            limits.check_move(-amount if direction == "backward" else amount)
+    except MotionRefused as refused:
+        raise NotUnderstood(str(refused), prompt=refused.prompt, fields=refused.fields) from None
     return Instruction(action=action, direction=direction, amount=amount, unit=unit)
 
 

@@ -62,3 +62,12 @@ def test_bad_vocabulary_file_exits_2(tmp_path):
     run = vgpn("parse", "--json", "--vocabulary", str(tmp_path / "none.yaml"), "stop")
     assert run.returncode == 2
     assert "none.yaml" in json.loads(run.stdout)["error"]
+
+
+@pytest.mark.timeout(120)
+@pytest.mark.parametrize("words", [["go forward -5 meters"], ["go", "forward", "-5", "meters"],
+                                   ["turn left -90"]])
+def test_a_signed_amount_is_not_understood(words):
+    run = vgpn("parse", *words)
+    assert run.returncode == 1, run.stderr
+    assert run.stdout.startswith("not understood: signed amount '-")

@@ -52,3 +52,34 @@ def test_speech_recogniser_output(parser):
         "turn(right, 45, degree)"
     )
     assert parser.parse("go forward one meter").canonical == "move(forward, 1, meter)"
+
+
+def test_the_motion_caps_are_the_limits_the_parser_is_given(parser):
+    from vgpn_bt.motion_limits import MotionLimits
+
+    capped = CommandParser(limits=MotionLimits(max_move_m=3, max_turn_deg=90, max_backup_m=0.5))
+    assert capped.parse("go forward 3 meters").ok
+    assert "navigation.max_move_m" in capped.parse("go forward 4 meters").error
+    assert capped.parse("turn left 90 degrees").ok
+    assert "navigation.max_turn_deg" in capped.parse("turn left 180 degrees").error
+    assert "navigation.max_backup_m" in capped.parse("move back 1 meter").error
+    # the default caps are the config's defaults: 10 m, 360 degrees, 2 m back
+    assert parser.parse("move back two meters").ok
+    assert "navigation.max_backup_m" in parser.parse("move back 2.5 meters").error
+
+
+def test_a_motion_beyond_its_cap_carries_the_prompt_that_says_why(parser):
+    result = parser.parse("move back five meters")
+    assert not result.ok
+    assert (result.prompt, result.prompt_fields) == (
+        "too_far", {"motion": "back up", "limit": "2 meters"})
+    assert result.to_json()["prompt"] == "too_far"
+    assert parser.parse("go to the giraffe").prompt is None
+
+
+def test_a_signed_amount_is_not_understood(parser):
+    for text in ("go forward -5 meters", "turn left -90", "move forward +5 meters"):
+        result = parser.parse(text)
+        assert not result.ok and result.instruction is None, text
+        assert "signed amount" in result.error, text
+        assert result.prompt is None  # said as "not understood"
