@@ -27,8 +27,9 @@ from typing import Any
 
 import numpy as np
 import yaml
-from PIL import Image, UnidentifiedImageError
+from PIL import Image
 
+from vgpn_bt.image_file import ImageFileError, read_image
 from vgpn_bt.world.frames import Pose2D
 from vgpn_bt.yaml_file import YamlFileError, read_yaml
 
@@ -36,6 +37,9 @@ OCCUPIED = 100
 FREE = 0
 UNKNOWN = -1
 MODES = ("trinary", "scale", "raw")
+# 4096 x 4096 cells: 200 m square at 5 cm (the shipped worlds are 160 x 120). Reading one takes
+# 8 bytes per cell and channel as floats, so a larger image is refused before it is decoded.
+MAX_MAP_CELLS = 4096 * 4096
 
 
 class MapError(ValueError):
@@ -198,31 +202,24 @@ def _negate(doc: dict, path: Path) -> bool:
 def _image_arrays(image_path: Path, yaml_path: Path) -> tuple[np.ndarray, np.ndarray | None]:
     """The image as (shade in [0,1] per channel: (H, W, C)) and alpha in [0,1] or None."""
     try:
-        with Image.open(image_path) as image:
-            image.load()
-            mode = image.mode
-            if mode in ("I;16", "I;16B", "I;16L", "I"):
-                # 16-bit grey PGM (maxval > 255): scale by the 16-bit range.
-                grey = np.asarray(image, dtype=np.float64) / 65535.0
-                return grey[..., None], None
-            if mode == "F":
-                raise MapError(f"float image mode {mode!r} is not a map image", path=image_path)
-            has_alpha = mode in ("LA", "RGBA", "PA", "La", "RGBa") or (
-                mode == "P" and "transparency" in image.info
-            )
-            if mode in ("1", "L"):
-                array = np.asarray(image.convert("L"), dtype=np.float64)[..., None]
-                return array / 255.0, None
-            converted = image.convert("RGBA" if has_alpha else "RGB")
-            array = np.asarray(converted, dtype=np.float64) / 255.0
-    except FileNotFoundError as error:
-        raise MapError(
-            f"image file {image_path} does not exist", path=yaml_path, field="image"
-        ) from error
-    except (UnidentifiedImageError, OSError) as error:
-        raise MapError(
-            f"cannot read image {image_path}: {error}", path=yaml_path, field="image"
-        ) from error
+        image = read_image(image_path, max_pixels=MAX_MAP_CELLS)
+    except ImageFileError as error:
+        raise MapError(f"cannot read image {error}", path=yaml_path, field="image") from None
+    mode = image.mode
+    if mode in ("I;16", "I;16B", "I;16L", "I"):
+        # 16-bit grey PGM (maxval > 255): scale by the 16-bit range.
+        grey = np.asarray(image, dtype=np.float64) / 65535.0
+        return grey[..., None], None
+    if mode == "F":
+        raise MapError(f"float image mode {mode!r} is not a map image", path=image_path)
+    has_alpha = mode in ("LA", "RGBA", "PA", "La", "RGBa") or (
+        mode == "P" and "transparency" in image.info
+    )
+    if mode in ("1", "L"):
+        array = np.asarray(image.convert("L"), dtype=np.float64)[..., None]
+        return array / 255.0, None
+    converted = image.convert("RGBA" if has_alpha else "RGB")
+    array = np.asarray(converted, dtype=np.float64) / 255.0
     if has_alpha:
         return array[..., :3], array[..., 3]
     return array, None

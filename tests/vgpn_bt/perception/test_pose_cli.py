@@ -4,8 +4,10 @@ from __future__ import annotations
 
 import json
 import os
+import struct
 import subprocess
 import sys
+import zlib
 
 import numpy as np
 import pytest
@@ -81,3 +83,25 @@ def test_models_fetch_refuses_a_wrong_hash_file(tmp_path):
     assert result.returncode == 2
     assert "sha256" in json.loads(result.stdout)["error"]
     assert not (tmp_path / "m").exists()
+
+
+def png_header_only(width: int, height: int) -> bytes:
+    """A PNG that claims ``width`` x ``height`` grey pixels and holds none (a bomb's header)."""
+    header = struct.pack(">IIBBBBB", width, height, 8, 0, 0, 0, 0)
+
+    def chunk(kind: bytes, body: bytes) -> bytes:
+        return struct.pack(">I", len(body)) + kind + body + struct.pack(
+            ">I", zlib.crc32(kind + body))
+
+    return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IEND", b"")
+
+
+@pytest.mark.parametrize("side", [10_000, 20_000])
+def test_pose_refuses_a_huge_image_from_its_header(tmp_path, side):
+    # 20000^2 trips Pillow's DecompressionBombError; 10000^2 only its warning, then our limit.
+    photo = tmp_path / "huge.png"
+    photo.write_bytes(png_header_only(side, side))
+    result = run_vgpn("pose", str(photo))
+    assert result.returncode == 2
+    assert result.stderr.count("\n") == 1, result.stderr
+    assert f"{photo}: more than the 89478485 pixels accepted" in result.stderr

@@ -9,6 +9,7 @@ from PIL import Image
 
 from vgpn_bt.world.occupancy import (
     FREE,
+    MAX_MAP_CELLS,
     OCCUPIED,
     UNKNOWN,
     MapError,
@@ -249,3 +250,31 @@ def test_unreadable_image_and_yaml(tmp_path):
         load_occupancy_map(bad)
     with pytest.raises(MapError, match="cannot read"):
         load_occupancy_map(tmp_path / "nope.yaml")
+
+
+BAD_PGMS = {
+    # header (a few pixels, or none): the one-line message's expected words
+    "over-long token": (b"P5\n" + b"9" * 200 + b" 10\n255\n" + bytes(100),
+                        "not a readable image (Token too long in file header"),
+    "maxval 70000": (b"P5\n10 10\n70000\n" + bytes(400),
+                     "maxval must be greater than 0 and less than 65536"),
+    # Pillow refuses this one itself (decompression bomb)...
+    "100000x100000": (b"P5\n100000 100000\n255\n" + bytes(100),
+                      f"more than the {MAX_MAP_CELLS} pixels accepted (Pillow:"),
+    # ...and this one we refuse from the header, before decoding (no pixels follow).
+    "5000x5000": (b"P5\n5000 5000\n255\n",
+                  f"more than the {MAX_MAP_CELLS} pixels accepted: 5000x5000"),
+}
+
+
+@pytest.mark.parametrize("case", BAD_PGMS)
+def test_bad_pgm_headers_are_one_line_map_errors(tmp_path, case):
+    data, expected = BAD_PGMS[case]
+    (tmp_path / "room.pgm").write_bytes(data)
+    path = write_yaml(tmp_path / "room.yaml", image="room.pgm", **BASE)
+    with pytest.raises(MapError) as caught:
+        load_occupancy_map(path)
+    message = str(caught.value)
+    assert message.startswith(f"{path}: field 'image': cannot read image {tmp_path / 'room.pgm'}: ")
+    assert expected in message
+    assert "\n" not in message
