@@ -191,9 +191,14 @@ def _attach(
     score: float, peaks: list[Peak],
 ) -> None:  # fmt: skip
     """Add one accepted limb to the people found so far (join, merge or start a person)."""
-    owners = [p for p in people if p["parts"][part_a] == id_a or p["parts"][part_b] == id_b]
+    # Indices, not the dicts: comparing dicts that hold arrays (list.remove) raises.
+    owners = [
+        index
+        for index, person in enumerate(people)
+        if person["parts"][part_a] == id_a or person["parts"][part_b] == id_b
+    ]
     if len(owners) == 1:
-        person = owners[0]
+        person = people[owners[0]]
         if person["parts"][part_b] == -1:
             person["parts"][part_b] = id_b
             person["count"] += 1
@@ -203,13 +208,13 @@ def _attach(
             person["count"] += 1
             person["score"] += peaks[id_a].score + score
     elif len(owners) == 2:
-        first, second = owners
+        first, second = (people[index] for index in owners)
         overlap = (first["parts"] >= 0) & (second["parts"] >= 0)
         if not overlap.any():  # two fragments of one person: merge
             first["parts"] = np.maximum(first["parts"], second["parts"])
             first["count"] += second["count"]
             first["score"] += second["score"] + score
-            people.remove(second)
+            del people[owners[1]]
     elif limb < SEED_LIMBS:
         parts = np.full(NUM_PARTS, -1, dtype=int)
         parts[part_a], parts[part_b] = id_a, id_b

@@ -4,6 +4,8 @@ from __future__ import annotations
 
 import numpy as np
 import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
 
 from vgpn_bt.perception.estimator import ImageError, OracleEstimator, check_image, create_estimator
 from vgpn_bt.perception.keypoints import COCO18, Keypoint, Person
@@ -66,6 +68,51 @@ def test_missing_limbs_leave_parts_absent_and_weak_fragments_are_dropped():
     lonely = np.zeros_like(heat)
     lonely[0, 10, 10] = 1.0  # a single nose peak: no limb, no person
     assert group_people(lonely, np.zeros_like(pafs))[1] == []
+
+
+def test_two_fragments_of_one_person_are_merged():
+    # Without the neck-right shoulder field the right arm starts a fragment of its own; the
+    # right shoulder-right ear limb then joins it to the rest of the person.
+    parts = skeleton(60.0, 20.0, 3.0)
+    heat, pafs = render_maps([skeleton(20.0, 20.0, 2.0), parts])
+    neck_to_right_shoulder = LIMB_PAF_CHANNELS[LIMBS.index((1, 2))]
+    pafs[list(neck_to_right_shoulder)] = 0.0
+    peaks, people = group_people(heat, pafs)
+    merged = max(people, key=lambda p: peaks[p.parts[1]].x)
+    assert all(index >= 0 for index in merged.parts)
+    assert abs(peaks[merged.parts[4]].x - parts[4][0]) < 0.6  # the right wrist came along
+
+
+@st.composite
+def crowded_maps(draw):
+    """Maps of 2-5 people, overlapping or not, with fields and parts missing and stray peaks."""
+    people = [
+        skeleton(draw(st.floats(5.0, 123.0)), draw(st.floats(5.0, 70.0)), draw(st.floats(1.0, 4.0)))
+        for _ in range(draw(st.integers(2, 5)))
+    ]
+    heat, pafs = render_maps(people)
+    for limb in draw(st.sets(st.integers(0, len(LIMBS) - 1), max_size=8)):
+        pafs[list(LIMB_PAF_CHANNELS[limb])] = 0.0
+    for part in draw(st.sets(st.integers(0, len(COCO18) - 1), max_size=4)):
+        heat[part] = 0.0
+    yy, xx = np.mgrid[0:H, 0:W].astype(float)
+    for _ in range(draw(st.integers(0, 6))):
+        part, x, y = draw(st.integers(0, 17)), draw(st.floats(0, W)), draw(st.floats(0, H))
+        heat[part] = np.maximum(heat[part], np.exp(-((xx - x) ** 2 + (yy - y) ** 2) / 4.0))
+    return heat, pafs
+
+
+@settings(max_examples=80, derandomize=True, deadline=None)
+@given(maps=crowded_maps())
+def test_grouping_never_raises_and_gives_each_peak_to_one_person(maps):
+    heat, pafs = maps
+    peaks, people = group_people(heat, pafs)
+    used = [index for person in people for index in person.parts if index >= 0]
+    assert len(used) == len(set(used))
+    for person in people:
+        assert sum(index >= 0 for index in person.parts) >= 4
+        assert all(index < 0 or peaks[index].part == part
+                   for part, index in enumerate(person.parts))
 
 
 def test_peaks_are_refined_to_sub_pixel():
