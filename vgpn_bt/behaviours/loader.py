@@ -51,8 +51,8 @@ MAX_NODES = 10_000
 multiply: 30 levels of two SubTrees each would build 2^30 nodes (hours, tens of GB)."""
 
 MAX_DEPTH = 100
-"""The deepest a built tree may nest (SubTree instances count their own levels). vgpn.xml is 14
-deep; building and ticking recurse once per level, and Python stops near 1000 frames."""
+"""The deepest a tree may nest, counting each node and each SubTree instance as a level. vgpn.xml
+is 18 deep; building and ticking recurse once per level, and Python stops near 1000 frames."""
 
 
 class TreeFileError(ValueError):
@@ -316,18 +316,16 @@ class _Builder:
         if not name:
             raise element.error("has no name attribute (every node must be named)")
         full_name = f"{prefix}{name}"
-        if element.tag == "SubTree":
-            return self._build_subtree(element, full_name, attributes, stack, depth)
-        self.built += 1
         chain = f"SubTree chain {' -> '.join(stack)}" if len(stack) > 1 else f"in {stack[0]!r}"
+        if depth > MAX_DEPTH:
+            raise element.error(f"nests the tree deeper than {MAX_DEPTH} levels ({chain})")
+        if element.tag == "SubTree":
+            return self._build_subtree(element, full_name, attributes, stack, depth + 1)
+        self.built += 1
         if self.built > MAX_NODES:
             raise element.error(
                 f"makes the tree larger than {MAX_NODES} nodes ({chain}): "
                 "SubTrees instantiated inside SubTrees multiply"
-            )
-        if depth > MAX_DEPTH:
-            raise element.error(
-                f"nests the tree deeper than {MAX_DEPTH} levels ({chain})"
             )
         node_type = self.registry.get(element.tag)
         if node_type is None:

@@ -41,11 +41,21 @@ def deep(levels: int) -> str:
             + "</Inverter>" * levels + "</BehaviorTree></root>")
 
 
+def subtree_chain(levels: int) -> str:
+    """Each of ``levels`` trees is only a SubTree of the next: deep nesting without nodes."""
+    trees = [f'<BehaviorTree ID="T{level}"><SubTree ID="T{level + 1}" name="a"/></BehaviorTree>'
+             for level in range(levels)]
+    leaf = f'<BehaviorTree ID="T{levels}"><Stop name="x"/></BehaviorTree>'
+    return '<root main_tree_to_execute="T0">\n' + "\n".join([*trees, leaf]) + "\n</root>"
+
+
 BAD_FILES = {
     # name: (bytes, the message's expected text after "<file>:")
     "fan_out.xml": (fan_out(30).encode(),
                     f"larger than {MAX_NODES} nodes (SubTree chain T0 -> T1 -> T2"),
     "deep.xml": (deep(3000).encode(), f"1: <Inverter> nests the tree deeper than {MAX_DEPTH}"),
+    "subtree_chain.xml": (subtree_chain(3000).encode(),
+                          f"<SubTree> nests the tree deeper than {MAX_DEPTH} levels (SubTree"),
     "empty_root.xml": (b"<root/>", "1: <root> holds no <BehaviorTree>"),
     "latin1.xml": (b"<root>\n" + ONE_NODE.encode("latin-1"),
                    "2: is not UTF-8: byte 0xe9 at byte 48"),
