@@ -48,7 +48,7 @@ _UTF8_NAMES = {"utf-8", "utf8", "us-ascii", "ascii"}  # ASCII text is UTF-8 too
 MAX_NODES = 10_000
 """The most nodes a tree file may expand to. The shipped vgpn.xml builds 114 and takes 7 ms, so
 10 000 is ~90x any real tree (about 0.7 s to build), while SubTrees instantiated inside SubTrees
-multiply: 30 levels of two SubTrees each would build 2^30 nodes (hours, tens of GB)."""
+multiply: 30 levels of two SubTrees each would build 2^31 nodes (some 40 hours at that rate)."""
 
 MAX_DEPTH = 100
 """The deepest a tree may nest, counting each node and each SubTree instance as a level. vgpn.xml
@@ -316,15 +316,16 @@ class _Builder:
         if not name:
             raise element.error("has no name attribute (every node must be named)")
         full_name = f"{prefix}{name}"
-        chain = f"SubTree chain {' -> '.join(stack)}" if len(stack) > 1 else f"in {stack[0]!r}"
         if depth > MAX_DEPTH:
-            raise element.error(f"nests the tree deeper than {MAX_DEPTH} levels ({chain})")
+            raise element.error(
+                f"nests the tree deeper than {MAX_DEPTH} levels ({self._chain(stack)})"
+            )
         if element.tag == "SubTree":
             return self._build_subtree(element, full_name, attributes, stack, depth + 1)
         self.built += 1
         if self.built > MAX_NODES:
             raise element.error(
-                f"makes the tree larger than {MAX_NODES} nodes ({chain}): "
+                f"makes the tree larger than {MAX_NODES} nodes ({self._chain(stack)}): "
                 "SubTrees instantiated inside SubTrees multiply"
             )
         node_type = self.registry.get(element.tag)
@@ -383,6 +384,11 @@ class _Builder:
         return self.build_template(
             tree_id, prefix=f"{full_name}/", substitutions=attributes, stack=stack, depth=depth
         )
+
+    @staticmethod
+    def _chain(stack: tuple[str, ...]) -> str:
+        """Where an element sits, for messages: the trees instantiated to reach it."""
+        return f"SubTree chain {' -> '.join(stack)}" if len(stack) > 1 else f"in {stack[0]!r}"
 
     @staticmethod
     def _substitute(value: str, substitutions: dict[str, str]) -> str:
