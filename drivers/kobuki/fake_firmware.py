@@ -147,6 +147,10 @@ class FakeKobuki:
         self.command_log: list[tuple[float, BaseControl]] = []
         self.log_commands = False
         self.frames_sent = 0
+        #: (monotonic time, bumper, cliff, wheel_drop) of every frame whose hazard bits differ
+        #: from the previous frame's, taken as it is written: where a stop's latency starts.
+        self.hazard_log: list[tuple[float, int, int, int]] = []
+        self._hazard_sent = (0, 0, 0)
         self._finder = PacketFinder(records=COMMAND_RECORDS)
         self._own_dir = link_dir is None
         self._link_dir = tempfile.mkdtemp(prefix="fake-kobuki-") if link_dir is None else link_dir
@@ -514,6 +518,10 @@ class FakeKobuki:
                 faults.bad_checksums -= 1
             out += frame
             self.frames_sent += 1
+            hazard = (self._bumper, self._cliff, self._wheel_drop)
+            if hazard != self._hazard_sent:
+                self._hazard_sent = hazard
+                self.hazard_log.append((time.monotonic(), *hazard))
         # Nobody reading and the pty buffer full: the bytes are lost, like a UART's.
         with contextlib.suppress(OSError):
             os.write(self._master, out)

@@ -54,6 +54,16 @@ class FootprintCollision:
         self._lock = threading.Lock()
         self._last_depth = 0.0 if start is None else self.penetration(*start)
 
+    def __getstate__(self) -> dict:
+        # Picklable for the fake base's own process; each process has a lock of its own.
+        state = dict(self.__dict__)
+        del state["_lock"]
+        return state
+
+    def __setstate__(self, state: dict) -> None:
+        self.__dict__.update(state)
+        self._lock = threading.Lock()
+
     def clearance(self, x: float, y: float) -> float:
         """Distance (m) from the point (x, y) to the nearest obstacle; <= 0 inside one.
 

@@ -5,8 +5,10 @@ the user, wired together (DESIGN.md §6).
   attribute) and its occupancy map (walls: occupied cells that are not an object, drawn as
   boxes ``wall_height_m`` tall);
 * the base: :class:`drivers.kobuki.fake_firmware.FakeKobuki` on a pseudo-terminal, bumping into
-  the occupancy map and the person (:class:`vgpn_bt.sim.collision.FootprintCollision`); the real
-  driver opens :attr:`SimWorld.port`;
+  the occupancy map and the person (:class:`vgpn_bt.sim.collision.FootprintCollision`), in a
+  process of its own (:class:`drivers.kobuki.fake_process.FakeKobukiProcess`: it streams on time
+  however busy the robot's process is, as the real base does); the real driver opens
+  :attr:`SimWorld.port`;
 * the camera: :class:`vgpn_bt.sim.camera.SimCamera` riding on the fake base's true pose;
 * the person (if the scenario has one) and the user's voice.
 """
@@ -20,7 +22,7 @@ from pathlib import Path
 
 import numpy as np
 
-from drivers.kobuki.fake_firmware import FakeKobuki
+from drivers.kobuki.fake_process import FakeKobukiProcess
 from vgpn_bt.sim.camera import SimCamera
 from vgpn_bt.sim.collision import KOBUKI_RADIUS_M, FootprintCollision
 from vgpn_bt.sim.person import SimPerson
@@ -173,7 +175,7 @@ class SimWorld:
     """Everything a scenario needs, started; :meth:`close` stops the fake base.
 
     Use :meth:`from_scenario`. Attributes: ``scenario``, ``semantic_map``, ``occupancy``,
-    ``kobuki`` (the FakeKobuki), ``collision``, ``person`` (SimPerson or None), ``renderer``,
+    ``kobuki`` (the FakeKobukiProcess), ``collision``, ``person`` (SimPerson or None), ``renderer``,
     ``camera`` (SimCamera), ``user`` (SimUser).
     """
 
@@ -183,7 +185,7 @@ class SimWorld:
         scenario: Scenario,
         semantic_map: SemanticMap,
         occupancy: OccupancyMap,
-        kobuki: FakeKobuki,
+        kobuki: FakeKobukiProcess,
         collision: FootprintCollision,
         person: SimPerson | None,
         renderer: SceneRenderer,
@@ -256,7 +258,7 @@ class SimWorld:
             boxes=objects + wall_boxes(occupancy, exclude=objects, height=wall_height_m),
             people=[person] if person is not None else [],
         )
-        kobuki = FakeKobuki(pose=(x, y, theta), collision=collision)
+        kobuki = FakeKobukiProcess(pose=(x, y, theta), collision=collision)
         camera = SimCamera(renderer, lambda: kobuki.true_pose, T_base_camera=T_base_camera)
         user = SimUser(wake_phrase=wake_phrase, voice=voice, cache_dir=tts_dir)
         world = cls(
