@@ -150,8 +150,8 @@
       <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
     </Action>
     <Action ID="MoveBy">
-      <input_port name="distance" type="double" default="nan">fixed move (m, forward positive); nan: from the instruction</input_port>
-      <input_port name="default_distance" type="double" default="1.0">move when the instruction gives no amount (m)</input_port>
+      <input_port name="distance" type="double">fixed move (m, forward positive); absent: from the instruction</input_port>
+      <input_port name="default_distance" type="double" default="1.0">move when the instruction gives no amount (m, either way)</input_port>
       <input_port name="instruction" default="{/command/instruction}">the Instruction</input_port>
       <output_port name="status" default="{/navigation/status}">goal lifecycle state (str)</output_port>
       <output_port name="result" default="{/navigation/result}">arrived, or the failed state (str)</output_port>
@@ -244,7 +244,7 @@
       <input_port name="transcript" default="{/speech/transcript}">the recognised text (str)</input_port>
     </Condition>
     <Action ID="TurnBy">
-      <input_port name="angle_deg" type="double" default="nan">fixed turn (deg, left positive); nan: from the instruction</input_port>
+      <input_port name="angle_deg" type="double">fixed turn (deg, left positive); absent: from the instruction</input_port>
       <input_port name="default_deg" type="double" default="90.0">turn when the instruction gives no amount (deg)</input_port>
       <input_port name="instruction" default="{/command/instruction}">the Instruction</input_port>
       <output_port name="status" default="{/navigation/status}">goal lifecycle state (str)</output_port>

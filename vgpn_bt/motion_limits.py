@@ -79,10 +79,14 @@ class MotionLimits:
     def _check(motion: str, amount: float, limit: float, name: str, unit: str) -> None:
         if amount <= limit * (1.0 + _ROUNDING):
             return
-        units = unit if limit == 1 else f"{unit}s"
         raise MotionRefused(
-            f"{motion} by {amount:g} {unit}s is beyond the limit of {limit:g} {units} "
+            f"{motion} by {_amount(amount, unit)} is beyond the limit of {_amount(limit, unit)} "
             f"({CONFIG_KEYS[name]})",
             prompt="too_far",
-            fields={"motion": motion, "limit": f"{limit:g} {units}"},
+            fields={"motion": motion, "limit": _amount(limit, unit)},
         )
+
+
+def _amount(value: float, unit: str) -> str:
+    """ "1 meter", "2.5 meters": as the robot says it."""
+    return f"{value:g} {unit}" if value == 1 else f"{value:g} {unit}s"

@@ -18,7 +18,8 @@ Status = py_trees.common.Status
 
 class ParseCommand(WorkerLeaf):
     """Dependency parse -> shape -> template -> Instruction; FAILURE ``not_understood`` if none
-    (``no_such_object`` when the sentence names a thing the world does not have)."""
+    (``no_such_object`` when the sentence names a thing the world does not have, ``too_far``
+    for a motion beyond its cap: the prompt the parser gives)."""
 
     SERVICES = ("executor", "parser")
     PORTS = (
@@ -51,6 +52,8 @@ class ParseCommand(WorkerLeaf):
             if unknown and str(result.error or "").startswith("unknown object"):
                 # A thing the world does not have: say so, naming it.
                 write_failure(self, "no_such_object", {"object": unknown})
+            elif getattr(result, "prompt", None):
+                write_failure(self, result.prompt, result.prompt_fields)
             else:
                 write_failure(self, "not_understood")
             self.feedback_message = f"not understood: {result.error}"

@@ -25,7 +25,8 @@ def tree_nodes_model(registry: NodeRegistry, *, indent: str = "  ") -> str:
             continue
         lines.append(f"{indent * 2}<{node_type.kind} ID={quoteattr(node_type.tag)}>")
         for param in node_type.params:
-            default = "" if param.required else f" default={quoteattr(_text(param.default))}"
+            default = ("" if param.default is None  # required, or optional with none
+                       else f" default={quoteattr(_text(param.default))}")
             lines.append(
                 f"{indent * 3}<input_port name={quoteattr(param.name)} "
                 f"type={quoteattr(_TYPES.get(param.type, param.type.__name__))}{default}>"

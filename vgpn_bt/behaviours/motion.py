@@ -15,6 +15,7 @@ import py_trees
 from vgpn_bt.behaviours.interaction import failure_ports, write_failure
 from vgpn_bt.behaviours.ports import InputPort, Leaf, OutputPort, Param
 from vgpn_bt.behaviours.speech import trigger_mode
+from vgpn_bt.motion_limits import MotionLimits, MotionRefused
 
 Status = py_trees.common.Status
 
@@ -137,50 +138,95 @@ def instruction_distance(instruction: Any, *, default_m: float) -> float:
     return sign * metres
 
 
-class TurnBy(_GoalLeaf):
+def _within(param: str, check: Any, value: float) -> None:
+    """Refuse a motion constant beyond the config's caps, naming the parameter (the loader
+    adds the file, the line and the tag).
+
+    Raises:
+        ValueError: the limit's :class:`MotionRefused`, prefixed with the parameter.
+    """
+    try:
+        check(value)
+    except MotionRefused as refused:
+        raise ValueError(f"parameter {param!r}: {refused}") from None
+
+
+class _MotionLeaf(_GoalLeaf):
+    """A relative motion: its constants are checked against the caps when it is built, and a
+    motion the navigation refuses (beyond a cap, off the map) fails with the prompt that says
+    why."""
+
+    SERVICES = ("navigation", "mode", "motion_limits")
+
+    def send_motion(self) -> Any:
+        """Ask the navigation for the motion; returns its goal id."""
+        raise NotImplementedError
+
+    def send(self) -> Any:
+        try:
+            return self.send_motion()
+        except MotionRefused as refused:
+            write_failure(self, refused.prompt, refused.fields)
+            self.feedback_message = f"refused: {refused}"
+            return None
+
+
+class TurnBy(_MotionLeaf):
     """Turns in place by ``angle_deg`` or, when it is absent, by what the instruction says."""
 
     PORTS = (InputPort("instruction", "/command/instruction", "the Instruction"), *_GOAL_PORTS)
     PARAMS = (
-        Param("angle_deg", float, "fixed turn (deg, left positive); nan: from the instruction",
-              math.nan),
-        Param("default_deg", float, "turn when the instruction gives no amount (deg)", 90.0),
+        Param("angle_deg", float, "fixed turn (deg, left positive); absent: from the "
+              "instruction", optional=True),
+        Param("default_deg", float, "turn when the instruction gives no amount (deg)", 90.0,
+              minimum=0.0),
     )
 
     def __init__(self, name: str, *, navigation: Any, mode: Any = None,
-                 angle_deg: float = math.nan, default_deg: float = 90.0,
-                 remap: dict[str, str] | None = None) -> None:
+                 motion_limits: MotionLimits | None = None, angle_deg: float | None = None,
+                 default_deg: float = 90.0, remap: dict[str, str] | None = None) -> None:
         super().__init__(name=name, navigation=navigation, mode=mode, remap=remap)
+        limits = motion_limits or MotionLimits()
+        if angle_deg is not None:
+            _within("angle_deg", limits.check_turn, angle_deg)
+        _within("default_deg", limits.check_turn, default_deg)
         self.angle_deg = angle_deg
         self.default_deg = default_deg
 
-    def send(self) -> Any:
-        if math.isnan(self.angle_deg):
+    def send_motion(self) -> Any:
+        if self.angle_deg is None:
             angle = instruction_angle(self.read("instruction"), default_deg=self.default_deg)
         else:
             angle = math.radians(self.angle_deg)
         return self.navigation.turn_by(angle)
 
 
-class MoveBy(_GoalLeaf):
+class MoveBy(_MotionLeaf):
     """Drives straight by ``distance`` or, when it is absent, by what the instruction says."""
 
     PORTS = (InputPort("instruction", "/command/instruction", "the Instruction"), *_GOAL_PORTS)
     PARAMS = (
-        Param("distance", float, "fixed move (m, forward positive); nan: from the instruction",
-              math.nan),
-        Param("default_distance", float, "move when the instruction gives no amount (m)", 1.0),
+        Param("distance", float, "fixed move (m, forward positive); absent: from the "
+              "instruction", optional=True),
+        Param("default_distance", float, "move when the instruction gives no amount (m, "
+              "either way)", 1.0, minimum=0.0),
     )
 
     def __init__(self, name: str, *, navigation: Any, mode: Any = None,
-                 distance: float = math.nan, default_distance: float = 1.0,
-                 remap: dict[str, str] | None = None) -> None:
+                 motion_limits: MotionLimits | None = None, distance: float | None = None,
+                 default_distance: float = 1.0, remap: dict[str, str] | None = None) -> None:
         super().__init__(name=name, navigation=navigation, mode=mode, remap=remap)
+        limits = motion_limits or MotionLimits()
+        if distance is not None:
+            _within("distance", limits.check_move, distance)
+        # Checked forward only: a lower backup cap in the config must not make the shipped
+        # trees unloadable; "move back" beyond it is refused (and said) when it is asked for.
+        _within("default_distance", limits.check_move, default_distance)
         self.distance = distance
         self.default_distance = default_distance
 
-    def send(self) -> Any:
-        if math.isnan(self.distance):
+    def send_motion(self) -> Any:
+        if self.distance is None:
             distance = instruction_distance(
                 self.read("instruction"), default_m=self.default_distance
             )

@@ -26,7 +26,7 @@ class CaptureFrame(WorkerLeaf):
         OutputPort("capture_ms", "/perception/capture_ms", "capture time (ms)"),
         *failure_ports(),
     )
-    PARAMS = (Param("timeout", float, "seconds to wait for a frame", 1.0),)
+    PARAMS = (Param("timeout", float, "seconds to wait for a frame", 1.0, minimum=0.0),)
 
     def __init__(self, name: str, *, executor: Any, camera: Any, localization: Any,
                  T_base_camera: np.ndarray | None, timeout: float = 1.0,

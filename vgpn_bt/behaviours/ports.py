@@ -13,6 +13,7 @@ keys are fixed, documented, absolute names.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from typing import Any
 
@@ -54,8 +55,13 @@ class Param:
         name: the attribute name (and constructor keyword).
         type: ``str``, ``int``, ``float`` or ``bool``.
         description: meaning and units.
-        default: used when the attribute is absent; ``None`` makes it required.
+        default: used when the attribute is absent; ``None`` makes it required (unless
+            ``optional``).
         choices: allowed values (after conversion), or empty for any.
+        minimum, maximum: the range of a number (inclusive), or None for no bound. A number
+            is always finite: NaN passes every comparison, infinity no motion ever ends.
+        optional: the attribute may be absent, and the node then gets None (e.g. "take the
+            amount from the instruction").
     """
 
     name: str
@@ -63,16 +69,20 @@ class Param:
     description: str
     default: Any = None
     choices: tuple = ()
+    minimum: float | None = None
+    maximum: float | None = None
+    optional: bool = False
 
     @property
     def required(self) -> bool:
-        return self.default is None
+        return self.default is None and not self.optional
 
     def convert(self, text: str) -> Any:
         """Convert the attribute string.
 
         Raises:
-            ValueError: the string is not a value of this type (or not one of the choices).
+            ValueError: the string is not a value of this type, not one of the choices, not a
+                finite number or outside the range.
         """
         if self.type is bool:
             lowered = text.strip().lower()
@@ -87,6 +97,12 @@ class Param:
                 value = self.type(text)
             except ValueError:
                 raise ValueError(f"{text!r} is not a {self.type.__name__}") from None
+            if not math.isfinite(value):
+                raise ValueError(f"{text!r} is not a finite number")
+            if self.minimum is not None and value < self.minimum:
+                raise ValueError(f"{text!r} is below the minimum {self.minimum:g}")
+            if self.maximum is not None and value > self.maximum:
+                raise ValueError(f"{text!r} is above the maximum {self.maximum:g}")
         else:
             value = text
         if self.choices and value not in self.choices:

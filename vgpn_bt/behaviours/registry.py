@@ -198,13 +198,14 @@ def register_builtins(registry: NodeRegistry) -> None:
         ("KeepRunningUntilFailure", decorators.SuccessIsRunning, (), {},
          "SUCCESS becomes RUNNING", True),
         ("RetryUntilSuccessful", decorators.Retry,
-         (Param("num_attempts", int, "failures tolerated before failing"),),
+         (Param("num_attempts", int, "failures tolerated before failing", minimum=1),),
          {"num_attempts": "num_failures"}, "Re-runs the child after a failure", True),
         ("Repeat", decorators.Repeat,
-         (Param("num_cycles", int, "successes needed (-1 forever)"),),
+         (Param("num_cycles", int, "successes needed (-1 forever)", minimum=-1),),
          {"num_cycles": "num_success"}, "Re-runs the child after a success", True),
         ("Timeout", decorators.Timeout,
-         (Param("duration", float, "seconds before the child is stopped and fails"),),
+         (Param("duration", float, "seconds before the child is stopped and fails",
+                minimum=0.0),),
          {}, "Fails (stopping the child) after duration seconds", False),
     ):
         registry.register(

@@ -24,6 +24,9 @@ Service shapes (agreed interfaces, /tmp/vgpn-interfaces.md):
   (:class:`vgpn_bt.runtime.localization.OdometryLocalization`).
 * ``mode``: the robot-mode machine (:class:`vgpn_bt.runtime.mode.RobotMode`).
 * ``health``: device name -> zero-argument callable returning True when the device is usable.
+* ``motion_limits``: the robot config's caps on one relative motion
+  (:class:`vgpn_bt.motion_limits.MotionLimits`), checked when a tree with a motion constant is
+  built.
 """
 
 from __future__ import annotations
@@ -33,6 +36,8 @@ from dataclasses import dataclass, field, fields
 from typing import Any
 
 import numpy as np
+
+from vgpn_bt.motion_limits import MotionLimits
 
 
 @dataclass
@@ -56,6 +61,7 @@ class Services:
     localization: Any = None
     mode: Any = None
     health: dict[str, Callable[[], bool]] = field(default_factory=dict)
+    motion_limits: MotionLimits = field(default_factory=MotionLimits)
 
     @classmethod
     def names(cls) -> tuple[str, ...]:

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import argparse
-import math
 from pathlib import Path
 
 from vgpn_bt.cli import BadInput, CommandFailed, CommandResult, add_command, add_group
@@ -14,6 +13,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     check = add_command(group, "check", handler=check_command,
                         help="build a tree file against the node registry and report problems")
     check.add_argument("files", nargs="+", metavar="FILE")
+    check.add_argument("--config", metavar="CONFIG.yaml",
+                       help="check motion constants against this robot config's caps "
+                       "(navigation.max_move_m, max_turn_deg, max_backup_m; default: their "
+                       "defaults, 10 m, 360 degrees, 2 m)")
     render = add_command(group, "render", handler=render_command,
                          help="draw a tree file: ASCII on stdout, or a PNG/SVG with --out")
     render.add_argument("file", metavar="FILE")
@@ -26,13 +29,30 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                 help="list every node a tree file may use, with its ports and parameters")
 
 
-def _load(path: str):
+def _load(path: str, services=None):
     from vgpn_bt.behaviours.loader import TreeFileError, load_tree
     from vgpn_bt.behaviours.nodes import build_registry
 
     try:
-        return load_tree(path, build_registry())
+        return load_tree(path, build_registry(services))
     except TreeFileError as error:
+        raise BadInput(str(error)) from None
+
+
+def _check_services(config_path: str | None):
+    """The services a checked tree is built with: the config's motion caps, if one is given.
+
+    Raises:
+        BadInput: the config is bad (the message names the file and the field).
+    """
+    from vgpn_bt.behaviours.services import Services
+    from vgpn_bt.config import ConfigError, load_config
+
+    if config_path is None:
+        return Services()
+    try:
+        return Services(motion_limits=load_config(config_path).motion_limits)
+    except ConfigError as error:
         raise BadInput(str(error)) from None
 
 
@@ -41,6 +61,7 @@ def check_command(args: argparse.Namespace) -> CommandResult:
     from vgpn_bt.behaviours.model import model_is_current
     from vgpn_bt.behaviours.nodes import build_registry
 
+    services = _check_services(args.config)
     reports = []
     lines = []
     for path in args.files:
@@ -55,7 +76,7 @@ def check_command(args: argparse.Namespace) -> CommandResult:
             lines.append(f"{path}: subtree library ({', '.join(sorted(document.templates))}); "
                          "checked where a main tree instantiates them")
             continue
-        loaded = _load(path)
+        loaded = _load(path, services)
         current = model_is_current(path, build_registry())
         leaves = sum(1 for node in loaded.root.iterate() if not node.children)
         reports.append({"file": path, "ok": True, "nodes": len(loaded.sources), "leaves": leaves,
@@ -108,13 +129,6 @@ def model_command(args: argparse.Namespace) -> CommandResult:
     return CommandResult(payload={"updated": changed}, text=text)
 
 
-def _json_default(param) -> object:
-    """A parameter's default for JSON: NaN ("take it from the blackboard") becomes null."""
-    if param.required or (isinstance(param.default, float) and math.isnan(param.default)):
-        return None
-    return param.default
-
-
 def nodes_command(args: argparse.Namespace) -> CommandResult:
     from vgpn_bt.behaviours.nodes import build_registry
 
@@ -124,13 +138,14 @@ def nodes_command(args: argparse.Namespace) -> CommandResult:
         ports = [{"name": p.name, "direction": p.direction, "key": p.key,
                   "description": p.description} for p in node_type.ports]
         params = [{"name": p.name, "type": p.type.__name__, "required": p.required,
-                   "default": _json_default(p), "description": p.description}
+                   "default": p.default, "description": p.description}
                   for p in node_type.params]
         nodes.append({"tag": node_type.tag, "kind": node_type.kind,
                       "description": node_type.description, "ports": ports, "params": params})
         lines.append(f"{node_type.tag} ({node_type.kind}): {node_type.description}")
         for param in node_type.params:
-            default = "required" if param.required else f"default {param.default}"
+            default = ("required" if param.required else "optional" if param.default is None
+                       else f"default {param.default}")
             lines.append(f"    {param.name}={param.type.__name__} ({default}): "
                          f"{param.description}")
         for port in node_type.ports:

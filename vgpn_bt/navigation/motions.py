@@ -5,6 +5,11 @@ Each motion is stepped by the navigation service's control loop: ``step(pose, no
 the heading change (so a turn of more than half a circle is fine), ``move_by`` measures the
 distance along the starting heading and holds that heading.
 
+Backing up runs at ``max_backward_vel`` at most (0.1 m/s, half the forward cruise): the Kobuki's
+bumper and cliff sensors face forward, so a robot backing up finds an obstacle or a step only
+when it is already there; slowly, it stops within a few centimetres (and the caps on how far
+it backs up are the config's, :mod:`vgpn_bt.motion_limits`).
+
 Recoveries (Nav2's behavior server, Kobuki-scaled): ``back_up`` (0.15 m at 0.05 m/s; Nav2
 0.30 m), ``spin`` (1.57 rad), ``wait`` (2 s; Nav2 5 s); ``replan`` is the service planning again.
 Straight motions check the costmap for a collision over ``simulate_ahead_time`` (Nav2 2 s) and
@@ -34,6 +39,8 @@ class MotionConfig:
 
     Args:
         max_linear_vel: m/s.
+        max_backward_vel: m/s backing up (at most ``max_linear_vel``): the bumper and cliff
+            sensors face forward.
         min_linear_vel: m/s (below this the base barely moves).
         max_angular_vel: rad/s (Nav2 behaviours 1.0).
         min_angular_vel: rad/s (Nav2 0.4).
@@ -47,6 +54,7 @@ class MotionConfig:
     """
 
     max_linear_vel: float = 0.2
+    max_backward_vel: float = 0.1
     min_linear_vel: float = 0.03
     max_angular_vel: float = 1.0
     min_angular_vel: float = 0.3
@@ -123,7 +131,8 @@ class MoveBy(Motion):
     Args:
         distance: metres (negative: backward).
         costmap: checked ahead for collisions (None: not checked).
-        speed: the cruise speed (m/s), at most ``config.max_linear_vel``.
+        speed: the cruise speed (m/s), at most ``config.max_linear_vel`` (backward:
+            ``config.max_backward_vel``).
         config: limits.
     """
 
@@ -140,7 +149,10 @@ class MoveBy(Motion):
         self.distance = float(distance)
         self.costmap = costmap
         self.config = config or MotionConfig()
-        self.speed = min(speed or self.config.max_linear_vel, self.config.max_linear_vel)
+        cruise = self.config.max_linear_vel
+        if self.distance < 0:
+            cruise = min(cruise, self.config.max_backward_vel)
+        self.speed = min(speed or cruise, cruise)
         self._start = Pose2D(0.0, 0.0, 0.0)
         self._deadline = math.inf
 

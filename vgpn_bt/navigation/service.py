@@ -13,6 +13,12 @@ the marks age out, and a goal started elsewhere forgets them). A cliff or a whee
 the goal (aborted, reason ``cliff`` / ``wheel_drop``) and is never replanned: the way to the
 goal may lead down stairs, and only a person can tell.
 
+Limits: every relative motion (``turn_by``, ``move_by``), whoever asks for it, is checked
+against the robot config's caps (:class:`vgpn_bt.motion_limits.MotionLimits`: the parser and
+the tree loader check speech and tree files, this is the check for everything) and refused,
+before anything moves, when it is beyond them, not a finite number, or when the robot's pose is
+off the map (an odometry pose that far off means the map pose is wrong).
+
 Pose: the map pose is the odometry composed with ``T_map_odom``, fixed when the service
 starts from ``initial_pose`` (or later by ``set_pose``). A robot must never move blind: if the
 odometry stops updating for ``odometry_timeout_s`` the goal is aborted and the base stopped.
@@ -37,6 +43,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from vgpn_bt.motion_limits import MotionLimits, MotionRefused
 from vgpn_bt.navigation.bump_marks import BumpMarks
 from vgpn_bt.navigation.checkers import GoalChecker, ProgressChecker
 from vgpn_bt.navigation.controller import (
@@ -221,7 +228,8 @@ class NavigationService:
         config: service settings.
         controller: path follower parameters.
         goal_checker, progress_checker: Nav2-like checkers (Kobuki defaults).
-        motion: relative-motion limits.
+        motion: relative-motion speeds and gains.
+        limits: the caps on one relative motion (the robot config's).
         recovery: recovery settings.
         safety: the safety monitor (one is made and started if None).
         bump_marks: the bumper's obstacle marks (None: made from the config's lifetime and
@@ -241,6 +249,7 @@ class NavigationService:
         goal_checker: GoalChecker | None = None,
         progress_checker: ProgressChecker | None = None,
         motion: MotionConfig | None = None,
+        limits: MotionLimits | None = None,
         recovery: RecoveryConfig | None = None,
         safety: SafetyMonitor | None = None,
         bump_marks: BumpMarks | None = None,
@@ -257,6 +266,7 @@ class NavigationService:
         self.goal_checker = goal_checker or GoalChecker()
         self.progress_checker = progress_checker or ProgressChecker()
         self.motion_config = motion or MotionConfig()
+        self.limits = limits or MotionLimits()
         self.recovery_config = recovery or RecoveryConfig()
         self._own_safety = safety is None
         self.safety = safety or SafetyMonitor(base)
@@ -369,8 +379,14 @@ class NavigationService:
         return self._submit(kind="goal", goal=pose, motion=None, check_yaw=check_yaw)
 
     def turn_by(self, angle: float) -> int:
-        """Rotate in place by ``angle`` rad (positive left). Returns the goal id."""
-        here = self.pose()
+        """Rotate in place by ``angle`` rad (positive left). Returns the goal id.
+
+        Raises:
+            MotionRefused: not finite, beyond ``navigation.max_turn_deg``, or off the map;
+                nothing is sent and a running goal goes on.
+        """
+        self.limits.check_turn(math.degrees(angle))
+        here = self._pose_on_map()
         goal = Pose2D(here.x, here.y, wrap_angle(here.theta + angle))
         return self._submit(
             kind="turn_by",
@@ -380,8 +396,14 @@ class NavigationService:
         )
 
     def move_by(self, distance: float) -> int:
-        """Drive straight by ``distance`` m (negative: backward). Returns the goal id."""
-        here = self.pose()
+        """Drive straight by ``distance`` m (negative: backward, slowly). Returns the goal id.
+
+        Raises:
+            MotionRefused: not finite, beyond ``navigation.max_move_m`` (backward:
+                ``max_backup_m``), or off the map; nothing is sent and a running goal goes on.
+        """
+        self.limits.check_move(distance)
+        here = self._pose_on_map()
         goal = Pose2D(
             here.x + distance * math.cos(here.theta),
             here.y + distance * math.sin(here.theta),
@@ -515,6 +537,23 @@ class NavigationService:
             }
 
     # -- internals --------------------------------------------------------------------
+
+    def _pose_on_map(self) -> Pose2D:
+        """The map pose, for a motion relative to it.
+
+        Raises:
+            MotionRefused: the pose is off the map (prompt ``off_map``).
+        """
+        here = self.pose()
+        costmap = self._static_costmap
+        finite = all(math.isfinite(value) for value in (here.x, here.y, here.theta))
+        if not finite or not costmap.in_bounds(*costmap.world_to_cell(here.x, here.y)):
+            raise MotionRefused(
+                f"relative motion refused: the robot's pose ({here.x:.2f}, {here.y:.2f}) is "
+                "off the map",
+                prompt="off_map",
+            )
+        return here
 
     def _submit(self, *, kind: str, goal: Pose2D, motion: Motion | None, check_yaw: bool) -> int:
         with self._lock:

@@ -5,8 +5,9 @@ Devices in - a started Kobuki driver, a camera, an audio stream (or none: text i
 estimator - and the services, the loaded tree and its runner out, with the robot config applied
 the same way in every mode: its speed limits on the navigation service, its wake phrase and
 threshold on the recogniser, its voice on the speaker, its camera mount, start pose, tree file
-and tick rate. While the robot speaks it cannot hear "stop", so the navigation holds the base
-still (:func:`hold_while_speaking`). The simulator and the rig load ``config/turtlebot2.yaml``
+and tick rate, its motion caps on the parser, the tree and the navigation. While the robot
+speaks it cannot hear "stop", so the navigation holds the base still
+(:func:`hold_while_speaking`). The simulator and the rig load ``config/turtlebot2.yaml``
 (or the config they are given) and replace only what a scenario defines: the world, the start
 pose, the tree.
 
@@ -107,12 +108,12 @@ def load_world(config: RobotConfig) -> tuple[Any, Any]:
 
 def navigation_service(config: RobotConfig, base: Any, costmap: Any, *,
                        objects: tuple = ()) -> Any:
-    """The navigation service (not started) at the config's initial pose, speed limits and
-    bump-mark lifetime.
+    """The navigation service (not started) at the config's initial pose, speed limits, motion
+    caps and bump-mark lifetime.
 
     Args:
         config: the robot config (``initial_pose``, ``max_linear``, ``max_angular``,
-            ``bump_mark_lifetime_s``).
+            ``motion_limits``, ``bump_mark_lifetime_s``).
         base: the Kobuki driver.
         costmap: the static costmap.
         objects: semantic-map objects for the plots.
@@ -125,7 +126,8 @@ def navigation_service(config: RobotConfig, base: Any, costmap: Any, *,
     limits = {"max_linear": config.max_linear, "max_angular": config.max_angular}
     return NavigationService(base, costmap, initial_pose=Pose2D(*config.initial_pose),
                              controller=limited_controller(**limits),
-                             motion=limited_motion(**limits), objects=objects,
+                             motion=limited_motion(**limits),
+                             limits=config.motion_limits, objects=objects,
                              config=NavigationConfig(
                                  bump_mark_lifetime_s=config.bump_mark_lifetime_s))
 
@@ -228,7 +230,8 @@ class RuntimeBuilder:
     def __init__(self, config: RobotConfig) -> None:
         self.config = config
         #: The class names of the tree's nodes (the simulator needs a WaitForWakeWord).
-        self.tree_kinds = check_tree_file(config.tree)
+        self.tree_kinds = check_tree_file(config.tree,
+                                          Services(motion_limits=config.motion_limits))
 
     def build(
         self,
@@ -256,7 +259,8 @@ class RuntimeBuilder:
                 the simulated user's voice); None: text input (:class:`TextSpeechInput`).
             estimator: the pose estimator.
             semantic_map: the world's objects; occupancy: its occupancy map.
-            parser: a loaded ``CommandParser`` to share (default: one for the map's words).
+            parser: a loaded ``CommandParser`` to share (default: one for the map's words and
+                the config's motion caps).
             recognizer: a ``SpeechRecognizer`` to share (default: one for what the robot can
                 hear, with the config's wake phrase and threshold).
             play: play the robot's voice (None: the speaker decides; False: only synthesise).
@@ -288,7 +292,7 @@ class RuntimeBuilder:
             if parser is None:
                 from vgpn_bt.language.parser import CommandParser
 
-                parser = CommandParser(vocabulary=vocabulary)
+                parser = CommandParser(vocabulary=vocabulary, limits=config.motion_limits)
                 parser.parse("stop")  # load the language model before the first command
             listener = None
             if audio is None:
@@ -333,6 +337,7 @@ class RuntimeBuilder:
                 localization=ServiceLocalization(navigation.pose),
                 mode=RobotMode(),
                 health=health,
+                motion_limits=config.motion_limits,
             )
             if instrument is not None:
                 services = instrument(services)

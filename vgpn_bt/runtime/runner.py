@@ -30,12 +30,13 @@ NAMESPACES = ("/speech/", "/command/", "/perception/", "/pointing/", "/target/",
 NOISY_KEYS = frozenset({"/robot/pose"})
 
 
-def check_tree_file(path: str | Path) -> frozenset[str]:
-    """Build a tree file once without services, so that a bad file fails before any device
+def check_tree_file(path: str | Path, services: Services | None = None) -> frozenset[str]:
+    """Build a tree file once without devices, so that a bad file fails before any device
     starts; the blackboard is cleared afterwards for the tree that will run.
 
     Args:
         path: the tree file.
+        services: what it is checked with (the config's motion caps); None: the defaults.
 
     Returns:
         The class names of the tree's nodes.
@@ -43,7 +44,7 @@ def check_tree_file(path: str | Path) -> frozenset[str]:
     Raises:
         TreeFileError: the message names the file, the line and the tag.
     """
-    checked = load_tree(path, build_registry())
+    checked = load_tree(path, build_registry(services))
     kinds = frozenset(type(node).__name__ for node in checked.root.iterate())
     py_trees.blackboard.Blackboard.clear()
     return kinds
