@@ -7,6 +7,7 @@ import time
 import numpy as np
 import pytest
 
+from vgpn_bt.motion_limits import MotionLimits
 from vgpn_bt.navigation.service import NavigationService
 from vgpn_bt.world.frames import Pose2D
 from vgpn_bt.world.occupancy import OccupancyMap
@@ -79,7 +80,9 @@ def test_turn_by_and_move_by_on_odometry(room, base_factory):
     costmap, world = room
     start = Pose2D(1.0, 1.0, 0.0)
     fake, driver = base_factory(start, world)
-    with NavigationService(driver, costmap, initial_pose=start) as nav:
+    # The last turn is more than the default cap of one full turn.
+    limits = MotionLimits(max_turn_deg=450.0)
+    with NavigationService(driver, costmap, initial_pose=start, limits=limits) as nav:
         nav.turn_by(math.pi / 2)
         assert nav.wait(timeout=20) == "succeeded"
         assert true_pose(fake).theta == pytest.approx(math.pi / 2, abs=0.04)

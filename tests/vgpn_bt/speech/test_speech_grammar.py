@@ -127,7 +127,8 @@ def test_cmudict_is_loaded_once():
 
 
 def test_sentences_of_the_grammar_are_understood_by_the_parser():
-    """What the recogniser can say, the parser must understand (cross-check, sampled)."""
+    """What the recogniser can say, the parser must understand (cross-check, sampled); a motion
+    beyond the config's caps ("move nine meters back") is understood, and refused saying why."""
     from vgpn_bt.language.parser import CommandParser
 
     grammar = CommandGrammar.for_vocabulary(WORLD)
@@ -135,5 +136,6 @@ def test_sentences_of_the_grammar_are_understood_by_the_parser():
     sample = random.Random(4).sample(sentences, 150)
     parser = CommandParser(vocabulary=WORLD)
 
-    refused = {s: parser.parse(s).error for s in sample if not parser.parse(s).ok}
+    results = {s: parser.parse(s) for s in sample}
+    refused = {s: r.error for s, r in results.items() if not r.ok and r.prompt != "too_far"}
     assert not refused, refused
