@@ -17,7 +17,7 @@ Limits: every relative motion (``turn_by``, ``move_by``), whoever asks for it, i
 against the robot config's caps (:class:`vgpn_bt.motion_limits.MotionLimits`: the parser and
 the tree loader check speech and tree files, this is the check for everything) and refused,
 before anything moves, when it is beyond them, not a finite number, or when the robot's pose is
-off the map (an odometry pose that far off means the map pose is wrong).
+off the map (then the costmap cannot tell what lies ahead: the collision check sees nothing).
 
 Pose: the map pose is the odometry composed with ``T_map_odom``, fixed when the service
 starts from ``initial_pose`` (or later by ``set_pose``). A robot must never move blind: if the
