@@ -2,17 +2,22 @@
 
 Every source is iterable and yields ``bytes`` chunks of little-endian int16 samples at
 :data:`SAMPLE_RATE`, mono, ``chunk_samples`` samples each (the last chunk of a file may be
-shorter). Anything else (any WAV rate, channel count or sample format) is converted on loading.
+shorter). Anything else (any WAV rate, channel count or sample format) is converted as it is
+read: a WAV file is streamed a block at a time, so an hour-long recording costs no more memory
+than a short one.
 """
 
 from __future__ import annotations
 
 import logging
+import math
 import struct
 import sys
 import time
 from abc import ABC, abstractmethod
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
+from dataclasses import dataclass
+from fractions import Fraction
 from pathlib import Path
 
 import numpy as np
@@ -119,16 +124,15 @@ class PcmSource(AudioSource):
 
     def chunks(self) -> Iterator[bytes]:
         step = self.chunk_samples * SAMPLE_BYTES
-        started = time.monotonic()
-        for offset in range(0, len(self.pcm), step):
-            if self.realtime:
-                due = started + offset / (SAMPLE_BYTES * SAMPLE_RATE)
-                time.sleep(max(0.0, due - time.monotonic()))
-            yield self.pcm[offset : offset + step]
+        pieces = (self.pcm[offset : offset + step] for offset in range(0, len(self.pcm), step))
+        return _paced(pieces) if self.realtime else pieces
 
 
-class WavFileSource(PcmSource):
-    """A WAV file of any rate, channel count and PCM/float sample format.
+class WavFileSource(AudioSource):
+    """A WAV file of any rate, channel count and PCM/float sample format, streamed from disk.
+
+    Only the header is read on construction; iterating reads, converts and yields the samples
+    a block at a time (each iteration starts again at the beginning of the file).
 
     Args:
         path: the .wav file.
@@ -136,7 +140,8 @@ class WavFileSource(PcmSource):
         realtime: pace the chunks at the speed of real audio.
 
     Raises:
-        AudioFormatError: not a readable WAV; the message names the file and the byte offset.
+        AudioFormatError: not a readable WAV; the message names the file and the byte offset
+            (also raised while iterating, when the file can no longer be read).
     """
 
     def __init__(
@@ -147,12 +152,30 @@ class WavFileSource(PcmSource):
         realtime: bool = False,
     ) -> None:
         self.path = Path(path)
-        samples, rate = read_wav(self.path)
-        AudioSource.__init__(self)
-        self.pcm = to_pcm16(samples, sample_rate=rate)
+        self.format = read_wav_format(self.path)
         self.chunk_samples = chunk_samples
         self.realtime = realtime
         self.name = str(self.path)
+
+    @property
+    def duration_s(self) -> float:
+        """Length of the converted audio in seconds (from the header)."""
+        return resampled_length(self.format.frames, self.format.rate) / SAMPLE_RATE
+
+    @property
+    def pcm(self) -> bytes:
+        """The whole file as 16 kHz mono int16 (for short files: this holds it all in memory)."""
+        return b"".join(self._converted())
+
+    def chunks(self) -> Iterator[bytes]:
+        pieces = _rechunk(self._converted(), self.chunk_samples * SAMPLE_BYTES)
+        return _paced(pieces) if self.realtime else pieces
+
+    def _converted(self) -> Iterator[bytes]:
+        converter = Pcm16Converter(self.format.rate)
+        for samples in self.format.blocks():
+            yield converter.convert(samples)
+        yield converter.flush()
 
 
 class MicrophoneSource(AudioSource):
@@ -259,8 +282,171 @@ def describe_devices() -> str:
 # ---- WAV reading and conversion --------------------------------------------------------------
 
 
+#: The sample rates a WAV file may have (Hz).
+MIN_WAV_RATE = 1000
+MAX_WAV_RATE = 768000
+#: Seconds of a WAV file read at a time (blocks this long keep the resampling's matrix
+#: products efficient; the memory they take is a few MB).
+_BLOCK_S = 2.0
+#: The fmt chunk's fields: the format tag, channels, rate, byte rate, block align, bits/sample.
+_FMT_FIELDS = "<HHIIHH"
+_FMT_BYTES = struct.calcsize(_FMT_FIELDS)
+_BITS_OFFSET = 14  # bits per sample, within the fmt chunk's body
+
+
+@dataclass(frozen=True)
+class WavFormat:
+    """Where a WAV file's samples are and how they are stored, from its header.
+
+    Args:
+        path: the file.
+        tag: the sample format (1 integer PCM, 3 float; an extensible header's sub-format).
+        channels: interleaved channels.
+        rate: frames per second.
+        bits: bits per sample (8, 16, 24, 32 or 64).
+        data_offset: byte offset of the first sample.
+        frames: whole frames in the data chunk (as far as the file holds it).
+    """
+
+    path: Path
+    tag: int
+    channels: int
+    rate: int
+    bits: int
+    data_offset: int
+    frames: int
+
+    @property
+    def frame_bytes(self) -> int:
+        """Bytes per frame (the block align)."""
+        return self.bits // 8 * self.channels
+
+    def decode(self, raw: bytes) -> np.ndarray:
+        """Whole frames of this format as float64 in [-1, 1], shape (n, channels)."""
+        width = self.bits // 8
+        if self.tag == _FORMAT_PCM and width == 1:
+            samples = (np.frombuffer(raw, dtype=np.uint8).astype(np.float64) - 128.0) / 128.0
+        elif self.tag == _FORMAT_PCM and width == 2:
+            samples = np.frombuffer(raw, dtype="<i2").astype(np.float64) / 32768.0
+        elif self.tag == _FORMAT_PCM and width == 3:
+            triples = np.frombuffer(raw, dtype=np.uint8).reshape(-1, 3).astype(np.int32)
+            values = triples[:, 0] | (triples[:, 1] << 8) | (triples[:, 2] << 16)
+            values = np.where(values >= 1 << 23, values - (1 << 24), values)
+            samples = values.astype(np.float64) / float(1 << 23)
+        elif self.tag == _FORMAT_PCM and width == 4:
+            samples = np.frombuffer(raw, dtype="<i4").astype(np.float64) / float(1 << 31)
+        else:  # float, 4 or 8 bytes (read_wav_format refuses everything else)
+            samples = np.frombuffer(raw, dtype="<f4" if width == 4 else "<f8").astype(np.float64)
+        return samples.reshape(-1, self.channels)
+
+    def blocks(self, seconds: float = _BLOCK_S) -> Iterator[np.ndarray]:
+        """The samples, ``seconds`` at a time, as :meth:`decode` gives them.
+
+        Raises:
+            AudioFormatError: the file can no longer be read.
+        """
+        remaining = self.frames * self.frame_bytes
+        block_bytes = max(1, round(seconds * self.rate)) * self.frame_bytes
+        try:
+            with self.path.open("rb") as file:
+                file.seek(self.data_offset)
+                while remaining > 0:
+                    raw = file.read(min(remaining, block_bytes))
+                    raw = raw[: len(raw) - len(raw) % self.frame_bytes]
+                    if not raw:  # the file was cut short since its header was read
+                        return
+                    remaining -= len(raw)
+                    yield self.decode(raw)
+        except OSError as error:
+            raise AudioFormatError(f"{self.path}: cannot read: {error.strerror}") from error
+
+
+def read_wav_format(path: Path) -> WavFormat:
+    """Read a RIFF/WAVE file's header (not its samples): integer PCM (8/16/24/32 bit) or float
+    (32/64 bit), any channel count.
+
+    Raises:
+        AudioFormatError: names the file and the byte offset of the problem.
+    """
+    try:
+        with path.open("rb") as file:
+            size = file.seek(0, 2)
+            file.seek(0)
+            header = file.read(12)
+            if len(header) < 12 or header[:4] != b"RIFF" or header[8:12] != b"WAVE":
+                raise AudioFormatError(
+                    f"{path}: not a WAV file (no RIFF/WAVE header at byte offset 0)"
+                )
+            fmt = data = None
+            offset = 12
+            while offset + 8 <= size:
+                file.seek(offset)
+                chunk_id, chunk_size = struct.unpack("<4sI", file.read(8))
+                if chunk_id == b"fmt ":
+                    fmt = (offset, chunk_size, file.read(min(chunk_size, 40)))
+                elif chunk_id == b"data":
+                    data = (offset, chunk_size)
+                offset += 8 + chunk_size + (chunk_size & 1)
+    except OSError as error:
+        raise AudioFormatError(f"{path}: cannot read: {error.strerror}") from error
+    if fmt is None:
+        raise AudioFormatError(f"{path}: no fmt chunk")
+    return _wav_format(path, size, fmt, data)
+
+
+def _wav_format(
+    path: Path, file_size: int, fmt: tuple[int, int, bytes], data: tuple[int, int] | None
+) -> WavFormat:
+    """Validate the fmt chunk (offset, declared size, body) and the data chunk (offset, size)."""
+    fmt_offset, fmt_size, body = fmt
+    where = f"{path}: fmt chunk at byte offset {fmt_offset}"
+    if fmt_size < _FMT_BYTES:
+        raise AudioFormatError(f"{where} is too short ({fmt_size} bytes, needs {_FMT_BYTES})")
+    if len(body) < _FMT_BYTES:
+        raise AudioFormatError(
+            f"{where} is cut off: the file ends at byte offset {file_size}, "
+            f"{_FMT_BYTES - len(body)} bytes into its {_FMT_BYTES} bytes of format"
+        )
+    tag, channels, rate, _, block_align, bits = struct.unpack_from(_FMT_FIELDS, body, 0)
+    if tag == _FORMAT_EXTENSIBLE and len(body) >= 26:
+        (tag,) = struct.unpack_from("<H", body, 24)  # first two bytes of the sub-format GUID
+    if channels < 1 or not MIN_WAV_RATE <= rate <= MAX_WAV_RATE:
+        raise AudioFormatError(
+            f"{where}: {channels} channels at {rate} Hz (audio is 1 channel or more at "
+            f"{MIN_WAV_RATE}..{MAX_WAV_RATE} Hz)"
+        )
+    if bits == 0 or bits % 8:
+        raise AudioFormatError(
+            f"{where}: bits per sample (byte offset {fmt_offset + 8 + _BITS_OFFSET}) is {bits}, "
+            "not a whole number of bytes"
+        )
+    width = bits // 8
+    if block_align != width * channels:
+        raise AudioFormatError(
+            f"{where}: block align {block_align} does not fit {channels} channels of {bits} bits"
+        )
+    if not (tag == _FORMAT_PCM and width <= 4 or tag == _FORMAT_FLOAT and width in (4, 8)):
+        raise AudioFormatError(
+            f"{where}: format tag {tag} with {bits} bits is not supported (use PCM or float WAV)"
+        )
+    if data is None:
+        raise AudioFormatError(f"{path}: no data chunk")
+    data_offset, data_size = data
+    held = min(data_size, max(0, file_size - data_offset - 8))
+    if held % block_align:
+        logger.warning("%s: data chunk ends with a partial frame; ignored", path)
+    if held < data_size:
+        logger.warning("%s: data chunk at byte offset %d is cut off at the end of the file",
+                       path, data_offset)
+    frames = held // block_align
+    if not frames:
+        raise AudioFormatError(f"{path}: data chunk at byte offset {data_offset} has no samples")
+    return WavFormat(path=path, tag=tag, channels=channels, rate=rate, bits=bits,
+                     data_offset=data_offset + 8, frames=frames)
+
+
 def read_wav(path: Path) -> tuple[np.ndarray, int]:
-    """Read a RIFF/WAVE file: integer PCM (8/16/24/32 bit) or float (32/64 bit), any channels.
+    """Read a whole WAV file at its own rate (for short files such as the robot's prompts).
 
     Returns:
         (samples as float64 in [-1, 1], shape (n, channels); sample rate in Hz).
@@ -268,87 +454,152 @@ def read_wav(path: Path) -> tuple[np.ndarray, int]:
     Raises:
         AudioFormatError: names the file and the byte offset of the problem.
     """
-    try:
-        data = path.read_bytes()
-    except OSError as error:
-        raise AudioFormatError(f"{path}: cannot read: {error.strerror}") from error
-    if len(data) < 12 or data[:4] != b"RIFF" or data[8:12] != b"WAVE":
-        raise AudioFormatError(f"{path}: not a WAV file (no RIFF/WAVE header at byte offset 0)")
-    fmt = None
-    payload = None
-    offset = 12
-    while offset + 8 <= len(data):
-        chunk_id = data[offset : offset + 4]
-        (size,) = struct.unpack_from("<I", data, offset + 4)
-        body = data[offset + 8 : offset + 8 + size]
-        if chunk_id == b"fmt ":
-            if size < 16:
-                raise AudioFormatError(f"{path}: fmt chunk at byte offset {offset} is too short")
-            fmt = (offset, *struct.unpack_from("<HHIIHH", body, 0), body)
-        elif chunk_id == b"data":
-            payload = (offset, body)
-        offset += 8 + size + (size & 1)
-    if fmt is None:
-        raise AudioFormatError(f"{path}: no fmt chunk")
-    if payload is None:
-        raise AudioFormatError(f"{path}: no data chunk")
-    fmt_offset, tag, channels, rate, _, block_align, bits, fmt_body = fmt
-    if tag == _FORMAT_EXTENSIBLE and len(fmt_body) >= 26:
-        (tag,) = struct.unpack_from("<H", fmt_body, 24)  # first two bytes of the sub-format GUID
-    if channels < 1 or rate < 1000:
-        raise AudioFormatError(
-            f"{path}: fmt chunk at byte offset {fmt_offset}: {channels} channels at {rate} Hz"
-        )
-    data_offset, body = payload
-    width = bits // 8
-    if block_align != width * channels or bits % 8:
-        raise AudioFormatError(
-            f"{path}: fmt chunk at byte offset {fmt_offset}: block align {block_align} does not "
-            f"fit {channels} channels of {bits} bits"
-        )
-    usable = len(body) - len(body) % block_align
-    if usable != len(body):
-        logger.warning("%s: data chunk ends with a partial frame; ignored", path)
-    raw = body[:usable]
-    if tag == _FORMAT_PCM and width == 1:
-        samples = (np.frombuffer(raw, dtype=np.uint8).astype(np.float64) - 128.0) / 128.0
-    elif tag == _FORMAT_PCM and width == 2:
-        samples = np.frombuffer(raw, dtype="<i2").astype(np.float64) / 32768.0
-    elif tag == _FORMAT_PCM and width == 3:
-        triples = np.frombuffer(raw, dtype=np.uint8).reshape(-1, 3).astype(np.int32)
-        values = triples[:, 0] | (triples[:, 1] << 8) | (triples[:, 2] << 16)
-        values = np.where(values >= 1 << 23, values - (1 << 24), values)
-        samples = values.astype(np.float64) / float(1 << 23)
-    elif tag == _FORMAT_PCM and width == 4:
-        samples = np.frombuffer(raw, dtype="<i4").astype(np.float64) / float(1 << 31)
-    elif tag == _FORMAT_FLOAT and width in (4, 8):
-        samples = np.frombuffer(raw, dtype="<f4" if width == 4 else "<f8").astype(np.float64)
-    else:
-        raise AudioFormatError(
-            f"{path}: fmt chunk at byte offset {fmt_offset}: format tag {tag} with {bits} bits "
-            "is not supported (use PCM or float WAV)"
-        )
-    if not samples.size:
-        raise AudioFormatError(f"{path}: data chunk at byte offset {data_offset} has no samples")
-    return samples.reshape(-1, channels), rate
+    wav = read_wav_format(path)
+    return np.concatenate(list(wav.blocks())), wav.rate
+
+
+# ---- conversion to 16 kHz mono int16 --------------------------------------------------------
+
+#: The resampling filter: zero crossings of the sinc on each side, its cutoff as a fraction of
+#: the lower Nyquist frequency, and the Kaiser window's beta (about 80 dB stop-band). Against an
+#: ideal (FFT) resampler the output differs by under -50 dB up to 7.5 kHz, above the
+#: recogniser's highest filter (6.8 kHz).
+_ZERO_CROSSINGS = 64
+_ROLLOFF = 0.97
+_KAISER_BETA = 8.0
+#: The terms of the resampling ratio are kept this small, so that the filter matrix stays a few
+#: MB whatever rate a header gives (every common rate is exact; others are off by < 0.1 %).
+_MAX_RATIO_TERM = 1000
+
+
+def resampling_ratio(sample_rate: int) -> tuple[int, int]:
+    """16 kHz / ``sample_rate`` as (up, down), each at most :data:`_MAX_RATIO_TERM`."""
+    exact = Fraction(SAMPLE_RATE, sample_rate)
+    limit = _MAX_RATIO_TERM
+    ratio = exact.limit_denominator(limit)
+    while ratio.numerator > _MAX_RATIO_TERM:
+        limit = max(1, limit * _MAX_RATIO_TERM // ratio.numerator)
+        ratio = exact.limit_denominator(limit)
+    return ratio.numerator, ratio.denominator
+
+
+def resampled_length(frames: int, sample_rate: int) -> int:
+    """How many 16 kHz samples ``frames`` samples at ``sample_rate`` become."""
+    if sample_rate == SAMPLE_RATE or not frames:
+        return frames
+    up, down = resampling_ratio(sample_rate)
+    return max(1, round(frames * up / down))
+
+
+class Pcm16Converter:
+    """Float samples at any rate -> 16 kHz mono int16 bytes, one block at a time.
+
+    Mixes to mono, resamples (band-limited: a Kaiser-windowed sinc, applied polyphase) and
+    encodes; the output does not depend on how the input is split into blocks. At 16 kHz the
+    samples pass through unfiltered.
+
+    Args:
+        sample_rate: the input's rate in Hz.
+    """
+
+    def __init__(self, sample_rate: int) -> None:
+        self.sample_rate = sample_rate
+        self._frames_in = 0
+        self._produced = 0
+        if sample_rate == SAMPLE_RATE:
+            return
+        up, down = resampling_ratio(sample_rate)
+        cutoff = 0.5 * min(1.0, up / down) * _ROLLOFF  # cycles per input sample
+        half = math.ceil(_ZERO_CROSSINGS / (2.0 * cutoff))  # taps on each side
+        # Output n sits at input time n * down / up; its taps start half - 1 samples before
+        # floor(n * down / up). A row of the product below is `group` steps of `down` input
+        # samples, i.e. group * up outputs, so that one matrix product does a whole block.
+        group = max(1, math.ceil(2 * half / down))
+        outputs = np.arange(group * up)
+        starts = outputs * down // up
+        phases = outputs * down % up
+        width = int(starts[-1]) + 2 * half
+        taps = np.arange(2 * half)
+        t = phases[:, None] / up + (half - 1) - taps[None, :]  # output time - tap time
+        kernel = 2.0 * cutoff * np.sinc(2.0 * cutoff * t)
+        kernel *= np.i0(_KAISER_BETA * np.sqrt(np.clip(1.0 - (t / half) ** 2, 0.0, None)))
+        kernel /= kernel.sum(axis=1, keepdims=True)  # unit gain at DC for every phase
+        self._matrix = np.zeros((width, outputs.size))
+        for column, (start, row) in enumerate(zip(starts, kernel, strict=True)):
+            self._matrix[start : start + 2 * half, column] = row
+        self._up, self._down, self._stride = up, down, group * down
+        self._history = np.zeros(half - 1)  # before the first sample: silence
+
+    def convert(self, samples: np.ndarray) -> bytes:
+        """The output the next block of ``samples`` (shape (n,) or (n, channels)) completes."""
+        mono = samples.mean(axis=1) if samples.ndim == 2 else samples
+        self._frames_in += mono.size
+        if self.sample_rate == SAMPLE_RATE:
+            return _encode(mono)
+        self._history = np.concatenate([self._history, mono])
+        out = self._filtered()
+        self._produced += out.size
+        return _encode(out)
+
+    def flush(self) -> bytes:
+        """The rest of the output once the input has ended (silence after the last sample)."""
+        if self.sample_rate == SAMPLE_RATE:
+            return b""
+        total = resampled_length(self._frames_in, self.sample_rate)
+        self._history = np.concatenate([self._history, np.zeros(self._matrix.shape[0])])
+        tail = self._filtered()[: max(0, total - self._produced)]
+        self._produced += tail.size
+        return _encode(tail)
+
+    def _filtered(self) -> np.ndarray:
+        """Every output whose taps the history holds; the history keeps what later ones need."""
+        width = self._matrix.shape[0]
+        rows = (self._history.size - width) // self._stride + 1
+        if rows <= 0:
+            return np.zeros(0)
+        windows = np.lib.stride_tricks.sliding_window_view(self._history, width)[
+            : (rows - 1) * self._stride + 1 : self._stride
+        ]
+        out = (np.ascontiguousarray(windows) @ self._matrix).ravel()  # BLAS wants rows apart
+        self._history = self._history[rows * self._stride :]
+        return out
 
 
 def to_pcm16(samples: np.ndarray, *, sample_rate: int) -> bytes:
-    """Mix to mono, resample to 16 kHz (band-limited, FFT) and encode as int16 little-endian.
+    """Mix to mono, resample to 16 kHz and encode as int16 little-endian, all at once.
 
     Args:
         samples: float samples in [-1, 1], shape (n,) or (n, channels).
         sample_rate: their rate in Hz.
     """
-    mono = samples.mean(axis=1) if samples.ndim == 2 else samples
-    if sample_rate != SAMPLE_RATE and mono.size:
-        n_out = max(1, round(mono.size * SAMPLE_RATE / sample_rate))
-        spectrum = np.fft.rfft(mono)
-        bins = n_out // 2 + 1
-        if bins <= spectrum.size:
-            spectrum = spectrum[:bins]
-        else:
-            spectrum = np.concatenate([spectrum, np.zeros(bins - spectrum.size, complex)])
-        mono = np.fft.irfft(spectrum, n_out) * (n_out / mono.size)
+    converter = Pcm16Converter(sample_rate)
+    return converter.convert(samples) + converter.flush()
+
+
+def _encode(mono: np.ndarray) -> bytes:
     clipped = np.clip(np.round(mono * 32768.0), -32768, 32767)
     return clipped.astype("<i2").tobytes()
+
+
+def _rechunk(pieces: Iterable[bytes], size: int) -> Iterator[bytes]:
+    """Byte strings of any length -> ``size``-byte chunks (the last one may be shorter)."""
+    pending = b""
+    for piece in pieces:
+        pending += piece
+        whole = len(pending) - len(pending) % size
+        for offset in range(0, whole, size):
+            yield pending[offset : offset + size]
+        pending = pending[whole:]
+    if pending:
+        yield pending
+
+
+def _paced(chunks: Iterable[bytes]) -> Iterator[bytes]:
+    """Yield 16 kHz int16 chunks no faster than real audio would arrive."""
+    started = time.monotonic()
+    sent = 0
+    for chunk in chunks:
+        due = started + sent / (SAMPLE_BYTES * SAMPLE_RATE)
+        time.sleep(max(0.0, due - time.monotonic()))
+        sent += len(chunk)
+        yield chunk

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import struct
+import tracemalloc
 import wave
 
 import numpy as np
@@ -16,6 +17,7 @@ from vgpn_bt.speech.audio import (
     PcmSource,
     WavFileSource,
     input_devices,
+    to_pcm16,
 )
 
 
@@ -50,7 +52,8 @@ def _dominant_hz(pcm: bytes) -> float:
 
 @pytest.mark.parametrize(
     ("rate", "width", "channels"),
-    [(16000, 2, 1), (44100, 2, 2), (22050, 2, 1), (8000, 1, 1), (48000, 3, 2), (32000, 4, 1)],
+    [(16000, 2, 1), (44100, 2, 2), (22050, 2, 1), (8000, 1, 1), (48000, 3, 2), (32000, 4, 1),
+     (44101, 2, 1)],  # a rate with no small ratio to 16 kHz
 )
 def test_any_wav_becomes_16k_mono_int16(tmp_path, rate, width, channels):
     path = tmp_path / "tone.wav"
@@ -74,6 +77,71 @@ def test_float_wav_is_read(tmp_path):
     path.write_bytes(b"RIFF" + struct.pack("<I", len(body)) + body)
 
     assert _dominant_hz(WavFileSource(path).pcm) == pytest.approx(440.0, abs=4.0)
+
+
+def _riff(*chunks: bytes) -> bytes:
+    body = b"WAVE" + b"".join(chunks)
+    return b"RIFF" + struct.pack("<I", len(body)) + body
+
+
+def _chunk(chunk_id: bytes, body: bytes, *, declared: int | None = None) -> bytes:
+    return chunk_id + struct.pack("<I", len(body) if declared is None else declared) + body
+
+
+def test_a_fmt_chunk_cut_off_by_the_end_of_the_file_names_its_offset(tmp_path):
+    path = tmp_path / "cut.wav"
+    path.write_bytes(_riff(_chunk(b"fmt ", struct.pack("<HHI", 1, 1, 16000), declared=16)))
+
+    with pytest.raises(AudioFormatError, match=r"cut\.wav: fmt chunk at byte offset 12 is cut off"):
+        WavFileSource(path)
+
+
+def test_zero_bits_per_sample_names_the_field(tmp_path):
+    fmt = struct.pack("<HHIIHH", 1, 1, 16000, 0, 0, 0)
+    path = tmp_path / "zero.wav"
+    path.write_bytes(_riff(_chunk(b"fmt ", fmt), _chunk(b"data", bytes(4))))
+
+    with pytest.raises(AudioFormatError, match=r"bits per sample \(byte offset 34\) is 0"):
+        WavFileSource(path)
+
+
+def test_a_long_wav_streams_in_little_memory(tmp_path):
+    # Two minutes at 48 kHz stereo: 23 MB of int16, 92 MB as float64 if it were loaded whole.
+    path = tmp_path / "long.wav"
+    with wave.open(str(path), "wb") as out:
+        out.setnchannels(2)
+        out.setsampwidth(2)
+        out.setframerate(48000)
+        for _ in range(120):
+            out.writeframes(bytes(48000 * 4))
+
+    tracemalloc.start()
+    try:
+        source = WavFileSource(path)
+        samples = sum(len(chunk) for chunk in source) // 2
+        _, peak = tracemalloc.get_traced_memory()
+    finally:
+        tracemalloc.stop()
+
+    assert samples == 120 * SAMPLE_RATE == round(source.duration_s * SAMPLE_RATE)
+    assert peak < 16e6
+
+
+def test_streaming_gives_what_converting_the_whole_file_gives(tmp_path):
+    # Several read blocks long, at a rate that needs resampling.
+    noise = np.random.default_rng(3).uniform(-0.5, 0.5, size=(44100 * 5 + 17, 2))
+    path = tmp_path / "noise.wav"
+    with wave.open(str(path), "wb") as out:
+        out.setnchannels(2)
+        out.setsampwidth(2)
+        out.setframerate(44100)
+        out.writeframes(np.round(noise * 32768).astype("<i2").tobytes())
+    stored = np.round(noise * 32768) / 32768
+
+    streamed = b"".join(WavFileSource(path, chunk_samples=1000))
+
+    assert streamed == to_pcm16(stored, sample_rate=44100)
+    assert len(streamed) == 2 * round(WavFileSource(path).duration_s * SAMPLE_RATE)
 
 
 def test_chunks_are_fixed_size_and_cover_everything(tmp_path):
