@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import argparse
 import logging
+import math
 from pathlib import Path
 from typing import TYPE_CHECKING
 
@@ -57,10 +58,20 @@ def _config(args: argparse.Namespace) -> RobotConfig:
         raise BadInput(str(error)) from None
 
 
+def _check_rate(args: argparse.Namespace) -> None:
+    """``--rate`` is a positive number of Hz (checked before any scenario is loaded)."""
+    if args.rate is not None and not (math.isfinite(args.rate) and args.rate > 0):
+        raise BadInput(f"--rate: expected a positive number of Hz, got {args.rate:g}")
+
+
 def _run(path: Path, args: argparse.Namespace, out: Path | None, config: RobotConfig) -> dict:
+    """Run one scenario; every bad input file is a BadInput naming that file."""
     from vgpn_bt.behaviours.loader import TreeFileError
+    from vgpn_bt.cli.speech import unsayable_word
     from vgpn_bt.runtime.simulation import run_scenario
-    from vgpn_bt.sim.scenario import ScenarioError
+    from vgpn_bt.sim.scenario import ScenarioError, load_scenario
+    from vgpn_bt.speech.dictionary import MissingPronunciation
+    from vgpn_bt.speech.grammar import GrammarError
     from vgpn_bt.world.occupancy import MapError
     from vgpn_bt.world.semantic_map import SemanticMapError
 
@@ -69,8 +80,10 @@ def _run(path: Path, args: argparse.Namespace, out: Path | None, config: RobotCo
                             estimator=args.estimator, rate_hz=args.rate)
     except (ScenarioError, TreeFileError, MapError, SemanticMapError) as error:
         raise BadInput(str(error)) from None
-    except ValueError as error:
-        raise BadInput(f"{path}: {error}") from None
+    except (MissingPronunciation, GrammarError) as error:  # audio mode: the world's words
+        raise unsayable_word(error, semantic_map=load_scenario(path).world,
+                             wake_phrase=config.wake_phrase,
+                             wake_phrase_field=f"{config.path}: speech.wake_phrase") from None
 
 
 def _passed(result: dict) -> bool:
@@ -114,6 +127,7 @@ def sim_command(args: argparse.Namespace) -> CommandResult:
     path = Path(args.scenario)
     if not path.is_file():
         raise BadInput(f"{path}: no such scenario file")
+    _check_rate(args)
     config = _config(args)
     result = _run(path, args, None if args.out is None else Path(args.out), config)
     text = f"{describe(config)}\n\n{table([(path.stem, result)])}"
@@ -132,6 +146,7 @@ def demo_command(args: argparse.Namespace) -> CommandResult:
         paths = [known[name] for name in args.only]
     if not paths:
         raise CommandFailed(f"no bundled scenarios in {SCENARIOS}")
+    _check_rate(args)
     config = _config(args)
     out = Path(args.out)
     scenarios = []

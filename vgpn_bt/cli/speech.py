@@ -57,7 +57,10 @@ def listen_command(args: argparse.Namespace) -> CommandResult:
             wake_phrase=args.wake_phrase,
             wake_threshold=DEFAULT_WAKE_THRESHOLD if args.threshold is None else args.threshold,
         )
-    except (MissingPronunciation, BadPronunciation, GrammarError) as error:
+    except (MissingPronunciation, GrammarError) as error:
+        raise unsayable_word(error, semantic_map=args.world, wake_phrase=args.wake_phrase,
+                             wake_phrase_field="--wake-phrase") from error
+    except BadPronunciation as error:
         raise BadInput(str(error)) from error
     recognizer.reset()
     wake = None if args.no_wake else recognizer.wait_for_wake(source)
@@ -89,6 +92,56 @@ def listen_command(args: argparse.Namespace) -> CommandResult:
         f"  {parsed.canonical}" if parsed.ok else f"  not understood: {parsed.error}"
     )
     return CommandResult(payload=payload, text=text, ok=parsed.ok)
+
+
+def unsayable_word(
+    error: Exception,
+    *,
+    semantic_map: str | Path | None,
+    wake_phrase: str,
+    wake_phrase_field: str,
+) -> BadInput:
+    """The one-line error for a word the recogniser cannot be built to hear (exit 2).
+
+    Names the semantic map's object and field (category or attributes) that holds the word,
+    else the wake phrase's origin; the recogniser itself only knows the word.
+
+    Args:
+        error: the recogniser's MissingPronunciation or GrammarError.
+        semantic_map: the world's semantic map file (None: the household vocabulary).
+        wake_phrase: the wake phrase the recogniser was given.
+        wake_phrase_field: where that came from, e.g. ``config.yaml: speech.wake_phrase``.
+    """
+    from vgpn_bt.speech.grammar import GrammarError, _phrase_words
+    from vgpn_bt.world.semantic_map import SemanticMapError, load_semantic_map
+
+    unsaid = set(getattr(error, "words", ()))  # MissingPronunciation's; a GrammarError has none
+    if semantic_map is not None:
+        for index, obj in enumerate(load_semantic_map(semantic_map).objects):
+            for field, terms in (("category", (obj.category,)), ("attributes", obj.attributes)):
+                for term in terms:
+                    try:
+                        words = unsaid & set(_phrase_words(term, kind=field).split())
+                    except GrammarError as unspeakable:
+                        problem = str(unspeakable)
+                    else:
+                        if not words:
+                            continue
+                        problem = _not_in_dictionary(words, term)
+                    return BadInput(str(SemanticMapError(problem, path=semantic_map, index=index,
+                                                         object_id=obj.id, field=field)))
+    words = unsaid & set(wake_phrase.lower().split())
+    if words:
+        return BadInput(f"{wake_phrase_field}: {_not_in_dictionary(words, wake_phrase)}")
+    return BadInput(str(error))
+
+
+def _not_in_dictionary(words: set[str], term: str) -> str:
+    named = ", ".join(repr(word) for word in sorted(words))
+    if words != {term}:
+        named += f" (in {term!r})"
+    return (f"the recogniser's dictionary has no pronunciation for {named}, so the robot "
+            "could not hear it: use another word")
 
 
 def say_command(args: argparse.Namespace) -> CommandResult:

@@ -33,13 +33,23 @@ def run_robot(config: RobotConfig, *, snapshot_path: str | None = None,
     Raises:
         DeviceStartError: a device did not start (nothing keeps running).
         TreeFileError: the configured tree file is bad.
+        MissingPronunciation, GrammarError: a word of the world or the wake phrase that the
+            recogniser cannot hear (before any device starts).
+        UnsupportedMode, OniFormatError: the camera (or recording) ``camera.uri`` names cannot
+            give the frames the robot needs (the base was started and stopped, never moved).
     """
     from drivers.xtion.camera import CameraError, OpenNI2Camera
     from vgpn_bt.perception.estimator import create_estimator
+    from vgpn_bt.runtime.assembly import recognizer_options
+    from vgpn_bt.runtime.speech_input import hearing_vocabulary
     from vgpn_bt.speech.audio import AudioError, MicrophoneSource
+    from vgpn_bt.speech.recognizer import SpeechRecognizer
 
     builder = RuntimeBuilder(config)  # a bad tree file fails before any device starts
     semantic_map, occupancy = load_world(config)
+    # So does a word the robot could not hear.
+    recognizer = SpeechRecognizer(vocabulary=hearing_vocabulary(semantic_map.vocabulary()),
+                                  **recognizer_options(config))
     with contextlib.ExitStack() as stack:
         base = start_base(config.port)
         stack.callback(base.stop)
@@ -57,7 +67,7 @@ def run_robot(config: RobotConfig, *, snapshot_path: str | None = None,
         except AudioError as error:
             raise DeviceStartError(f"microphone: {error}") from error
         runtime = builder.build(
-            base=base, camera=camera, audio=microphone,
+            base=base, camera=camera, audio=microphone, recognizer=recognizer,
             estimator=create_estimator(config.pose_model),
             semantic_map=semantic_map, occupancy=occupancy,
             device_health={

@@ -324,7 +324,10 @@ def run_scenario(
     Raises:
         vgpn_bt.sim.scenario.ScenarioError, TreeFileError, MapError, ConfigError: bad input
             files.
+        MissingPronunciation, GrammarError: in audio mode, a word of the world or the wake
+            phrase that the recogniser cannot hear.
     """
+    from vgpn_bt.behaviours.loader import TreeFileError
     from vgpn_bt.config import load_config
     from vgpn_bt.perception.estimator import OracleEstimator, create_estimator
     from vgpn_bt.sim.scenario import load_scenario
@@ -336,8 +339,8 @@ def run_scenario(
     # Check the tree first: a bad tree file fails before any device starts or file is written.
     builder = RuntimeBuilder(config)
     if "WaitForWakeWord" not in builder.tree_kinds:
-        raise ValueError(f"{config.tree} has no WaitForWakeWord node: the simulator cannot "
-                         "talk to it")
+        raise TreeFileError(str(config.tree), 0, "", "has no WaitForWakeWord node: the "
+                            "simulator cannot talk to it")
     out = None if out_dir is None else Path(out_dir)
     handler = None
     if out is not None:

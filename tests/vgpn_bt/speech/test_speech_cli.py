@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import json
+import shutil
+import struct
 import wave
 from pathlib import Path
 
@@ -13,6 +15,7 @@ from vgpn_bt.cli import main
 from vgpn_bt.speech.synthetic import FLITE_RMS, silence, speech_bounds
 
 GOFORWARD_RAW = Path("/usr/share/pocketsphinx/test/data/goforward.raw")
+WORLDS = Path(__file__).resolve().parents[3] / "vgpn_bt" / "sim" / "data" / "worlds"
 
 
 def _write(path: Path, pcm: bytes, *, rate: int = 16000, channels: int = 1) -> Path:
@@ -83,6 +86,42 @@ def test_listen_on_a_bad_file_is_bad_input(tmp_path, capsys):
 
     assert code == 2
     assert "bad.wav" in out["error"]
+
+
+def _riff(body: bytes) -> bytes:
+    return b"RIFF" + struct.pack("<I", len(body) + 4) + b"WAVE" + body
+
+
+@pytest.mark.parametrize(("riff", "problem"), [
+    # the fmt chunk says 16 bytes; the file ends 8 bytes into them
+    (_riff(b"fmt " + struct.pack("<IHHI", 16, 1, 1, 16000)),
+     "fmt chunk at byte offset 12 is cut off"),
+    (_riff(b"fmt " + struct.pack("<IHHIIHH", 16, 1, 1, 16000, 0, 0, 0)
+           + b"data" + struct.pack("<I", 4) + bytes(4)),
+     "fmt chunk at byte offset 12: bits per sample (byte offset 34) is 0"),
+], ids=["cut_fmt", "zero_bits"])
+def test_listen_on_a_broken_header_names_the_file_and_offset(tmp_path, capsys, riff, problem):
+    bad = tmp_path / "broken.wav"
+    bad.write_bytes(riff)
+
+    code, out = _run(capsys, "listen", str(bad))
+
+    assert code == 2
+    assert out["error"].startswith(f"{bad}: {problem}"), out["error"]
+
+
+def test_listen_names_a_world_category_it_cannot_hear(tmp_path, capsys):
+    for name in ("scene1_map.yaml", "scene1_map.pgm"):
+        shutil.copy(WORLDS / name, tmp_path / name)
+    world = tmp_path / "world.yaml"
+    world.write_text((WORLDS / "scene1.yaml").read_text().replace("category: shelf",
+                                                                  "category: zxqvbook"))
+    wav = _write(tmp_path / "quiet.wav", silence(0.5))
+
+    code, out = _run(capsys, "listen", str(wav), "--world", str(world))
+
+    assert code == 2
+    assert out["error"].startswith(f"{world}: objects[4] (id 'shelf_1'): field 'category': ")
 
 
 def test_say_writes_the_wav(tmp_path, capsys):
