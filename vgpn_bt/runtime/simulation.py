@@ -380,7 +380,7 @@ def run_scenario(
             reason = runtime.runner.run(until=director.poll,
                                         max_duration_s=TURN_TIMEOUT_S * (len(scenario.turns) + 1))
             logger.info("scenario %s ended: %s", scenario.name, reason)
-            result = {"interactions": director.records}
+            result = {"interactions": director.records, "warnings": world.warnings}
     finally:
         if handler is not None:
             logging.getLogger().removeHandler(handler)

@@ -27,7 +27,7 @@ from vgpn_bt.sim.camera import SimCamera
 from vgpn_bt.sim.collision import KOBUKI_RADIUS_M, FootprintCollision
 from vgpn_bt.sim.person import SimPerson
 from vgpn_bt.sim.renderer import SceneRenderer
-from vgpn_bt.sim.scenario import Scenario, ScenarioError, Turn, check_object_ids
+from vgpn_bt.sim.scenario import Scenario, ScenarioError, Turn, check_object_ids, placement_warnings
 from vgpn_bt.sim.shapes import Box
 from vgpn_bt.sim.user import SimUser
 from vgpn_bt.world.occupancy import OccupancyMap
@@ -176,7 +176,8 @@ class SimWorld:
 
     Use :meth:`from_scenario`. Attributes: ``scenario``, ``semantic_map``, ``occupancy``,
     ``kobuki`` (the FakeKobukiProcess), ``collision``, ``person`` (SimPerson or None), ``renderer``,
-    ``camera`` (SimCamera), ``user`` (SimUser).
+    ``camera`` (SimCamera), ``user`` (SimUser), ``warnings`` (what the scenario puts inside a
+    wall or off the map, also logged).
     """
 
     def __init__(
@@ -191,6 +192,7 @@ class SimWorld:
         renderer: SceneRenderer,
         camera: SimCamera,
         user: SimUser,
+        warnings: Sequence[str] = (),
     ) -> None:
         self.scenario = scenario
         self.semantic_map = semantic_map
@@ -201,6 +203,7 @@ class SimWorld:
         self.renderer = renderer
         self.camera = camera
         self.user = user
+        self.warnings = list(warnings)
 
     @classmethod
     def from_scenario(
@@ -239,6 +242,10 @@ class SimWorld:
         except SemanticMapError as error:
             raise ScenarioError(str(error), path=scenario.path, field="world") from error
         check_object_ids(scenario, frozenset(o.id for o in semantic_map.objects))
+        warnings = placement_warnings(scenario, semantic_map, occupancy,
+                                      robot_radius=KOBUKI_RADIUS_M, person_radius=PERSON_RADIUS_M)
+        for warning in warnings:
+            log.warning("%s", warning)
         x, y, theta = scenario.robot_pose
         person = None
         discs = []
@@ -251,8 +258,6 @@ class SimWorld:
         collision = FootprintCollision(
             occupancy, radius=KOBUKI_RADIUS_M, discs=discs, start=(x, y)
         )
-        if collision.penetration(x, y) > 0.0:
-            log.warning("the robot starts %.2f m inside an obstacle", collision.penetration(x, y))
         objects = object_boxes(semantic_map.objects)
         renderer = SceneRenderer(
             boxes=objects + wall_boxes(occupancy, exclude=objects, height=wall_height_m),
@@ -271,6 +276,7 @@ class SimWorld:
             renderer=renderer,
             camera=camera,
             user=user,
+            warnings=warnings,
         )
         if start:
             world.start()
