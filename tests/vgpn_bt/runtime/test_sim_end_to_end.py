@@ -38,7 +38,8 @@ def sim(scenario, *extra, out=None):
 def test_pointing_failures_in_text_mode(tmp_path, scenario, prompt):
     result, payload = sim(scenario, "--text", out=tmp_path)
     assert result.returncode == 0, result.stderr[-2000:]
-    assert list(payload) == ["interactions"]
+    assert list(payload) == ["interactions", "warnings"]
+    assert payload["warnings"] == []  # the bundled scenarios place everything on the floor
     (interaction,) = payload["interactions"]
     assert set(interaction) == KEYS
     assert set(interaction["timings_ms"]) == {"stt", "pointing", "other", "total"}
