@@ -10,31 +10,24 @@ looks like a base-side one. The real base streams every 20 ms whatever the host 
   file the child rewrites on every step and every command (a sequence counter makes each read
   consistent; cheap enough for a renderer to read every frame);
 * fault injection (``set_bumper``, ``stream_noise``, ``disconnect``...) and the rest of the
-  fake's state (``command_log``, ``frames_sent``...) go over a socket to the child.
+  fake's state (``command_log``, ``frames_sent``...) are requests to the child
+  (:class:`drivers.child_process.ChildProcess`).
 
-The child is ``python -m drivers.kobuki.fake_process`` (a plain subprocess, not
-:mod:`multiprocessing`'s spawn, which re-imports the caller's main script). The constructor takes
-FakeKobuki's arguments; the ``collision`` callback must be picklable (it is sent to the child). If
-the host dies, the child sees its socket close and stops.
+The constructor takes FakeKobuki's arguments; the ``collision`` callback must be picklable (it is
+sent to the child). If the host dies, the child sees its socket close and stops.
 """
 
 from __future__ import annotations
 
-import argparse
-import contextlib
 import functools
 import mmap
 import os
 import shutil
-import socket
 import struct
-import subprocess
-import sys
 import tempfile
-import threading
-from multiprocessing.connection import Connection
 from typing import Any
 
+from drivers.child_process import ChildProcess, serve
 from drivers.kobuki.fake_firmware import FakeKobuki
 
 #: FakeKobuki methods forwarded to the child as they are.
@@ -48,9 +41,8 @@ _ATTRIBUTES = frozenset({
     "gp_output", "sounds", "commands_received", "last_command_time", "command_log",
     "frames_sent", "gains", "slave_name", "hazard_log", "log_commands",
 })  # fmt: skip
-_START_TIMEOUT_S = 30.0
-_REQUEST_TIMEOUT_S = 10.0
 _READ_ATTEMPTS = 1000  # a writer killed mid-write leaves the counter odd: do not spin for ever
+_STATE_FILE = "state"
 
 
 class SharedBaseState:
@@ -97,13 +89,11 @@ class FakeKobukiProcess:
     def __init__(self, **options: Any) -> None:
         if "link_dir" in options:
             raise TypeError("FakeKobukiProcess chooses its own link_dir")
-        self._options = options
         self._link_dir = tempfile.mkdtemp(prefix="fake-kobuki-")
-        self._state = SharedBaseState(os.path.join(self._link_dir, "state"), create=True)
+        self._state = SharedBaseState(os.path.join(self._link_dir, _STATE_FILE), create=True)
         self._state.write(tuple(float(v) for v in options.get("pose", (0.0, 0.0, 0.0))), (0, 0))
-        self._process: subprocess.Popen | None = None
-        self._conn: Connection | None = None
-        self._conn_lock = threading.Lock()
+        self._child = ChildProcess(__name__, {**options, "link_dir": self._link_dir},
+                                   name="fake-kobuki")
 
     # ----------------------------------------------------------------- lifecycle
 
@@ -111,41 +101,16 @@ class FakeKobukiProcess:
         """Start the child and wait until its pty is there. Returns self.
 
         Raises:
-            RuntimeError: the child did not come up (with its error, when it sent one).
+            the child's exception (e.g. ValueError for a bad argument), or ChildGone.
         """
-        if self._process is not None:
-            return self
-        ours, theirs = socket.socketpair()
-        self._process = subprocess.Popen(
-            [sys.executable, "-m", __name__, "--control-fd", str(theirs.fileno()),
-             "--link-dir", self._link_dir],
-            pass_fds=(theirs.fileno(),), stdin=subprocess.DEVNULL,
-        )  # fmt: skip
-        theirs.close()
-        self._conn = Connection(ours.detach())
-        self._conn.send(self._options)
-        if not self._conn.poll(_START_TIMEOUT_S):
-            self.stop()
-            raise RuntimeError(f"the fake Kobuki did not start in {_START_TIMEOUT_S:.0f} s")
-        status, detail = self._conn.recv()
-        if status != "ready":
-            self.stop()
-            raise RuntimeError(f"the fake Kobuki did not start: {detail}")
+        if not self._child.running:
+            self._child.start()
         return self
 
     def stop(self) -> None:
         """Stop the child (the pty and the symlink go with it) and remove the link directory."""
-        process, conn, self._process, self._conn = self._process, self._conn, None, None
-        if conn is not None:
-            with self._conn_lock, contextlib.suppress(OSError, EOFError):
-                conn.send(("stop", "", ((), {})))
-            conn.close()
-        if process is not None:
-            try:
-                process.wait(timeout=3.0)
-            except subprocess.TimeoutExpired:
-                process.kill()
-                process.wait(timeout=1.0)
+        self._child.stop()
+        self._state.close()
         shutil.rmtree(self._link_dir, ignore_errors=True)
 
     def __enter__(self) -> FakeKobukiProcess:
@@ -160,6 +125,11 @@ class FakeKobukiProcess:
     def port(self) -> str:
         """The path the host opens: a symlink to the child's current pty slave."""
         return os.path.join(self._link_dir, "kobuki")
+
+    @property
+    def pid(self) -> int | None:
+        """The child's process id (None when it is not running)."""
+        return self._child.pid
 
     @property
     def true_pose(self) -> tuple[float, float, float]:
@@ -177,34 +147,21 @@ class FakeKobukiProcess:
 
     @property
     def log_commands(self) -> bool:
-        return self._request("get", "log_commands")
+        return self._child.request("get", "log_commands")
 
     @log_commands.setter
     def log_commands(self, enabled: bool) -> None:
-        self._request("set", "log_commands", (bool(enabled),))
+        self._child.request("set", "log_commands", (bool(enabled),))
 
     def __getattr__(self, name: str) -> Any:
         if name in _CALLS:
             return functools.partial(self._call, name)
         if name in _ATTRIBUTES:
-            return self._request("get", name)
+            return self._child.request("get", name)
         raise AttributeError(f"{type(self).__name__} has no attribute {name!r}")
 
     def _call(self, name: str, *args: Any, **kwargs: Any) -> Any:
-        return self._request("call", name, args, kwargs)
-
-    def _request(self, kind: str, name: str, args: tuple = (), kwargs: dict | None = None) -> Any:
-        with self._conn_lock:
-            conn = self._conn
-            if conn is None:
-                raise RuntimeError("the fake Kobuki is not running")
-            conn.send((kind, name, (args, kwargs or {})))
-            if not conn.poll(_REQUEST_TIMEOUT_S):
-                raise RuntimeError(f"the fake Kobuki did not answer {name!r}")
-            status, value = conn.recv()
-        if status == "error":
-            raise value
-        return value
+        return self._child.request("call", name, args, kwargs)
 
 
 class _SharedStateKobuki(FakeKobuki):
@@ -226,7 +183,14 @@ class _SharedStateKobuki(FakeKobuki):
         self._publish()
 
 
-def _answer(fake: FakeKobuki, kind: str, name: str, args: tuple, kwargs: dict) -> Any:
+def _build(options: dict, emit) -> tuple[_SharedStateKobuki, str]:
+    state = SharedBaseState(os.path.join(options["link_dir"], _STATE_FILE))
+    fake = _SharedStateKobuki(state, **options)
+    fake.start()
+    return fake, fake.port
+
+
+def _answer(fake: _SharedStateKobuki, kind: str, name: str, args: tuple, kwargs: dict) -> Any:
     if kind == "call" and name in _CALLS:
         return getattr(fake, name)(*args, **kwargs)
     if kind == "get" and name in _ATTRIBUTES:
@@ -239,38 +203,10 @@ def _answer(fake: FakeKobuki, kind: str, name: str, args: tuple, kwargs: dict) -
     raise ValueError(f"unknown request {kind} {name!r}")
 
 
-def main(argv: list[str] | None = None) -> int:
-    """The child: run the fake, answer requests until told to stop or the host goes away."""
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--control-fd", type=int, required=True)
-    parser.add_argument("--link-dir", required=True)
-    args = parser.parse_args(argv)
-    conn = Connection(args.control_fd)
-    state = SharedBaseState(os.path.join(args.link_dir, "state"))
-    try:
-        fake = _SharedStateKobuki(state, link_dir=args.link_dir, **conn.recv())
-        fake.start()
-    except Exception as error:  # noqa: BLE001 - reported to the parent, which raises
-        conn.send(("failed", f"{type(error).__name__}: {error}"))
-        return 1
-    conn.send(("ready", fake.port))
-    try:
-        while True:
-            try:
-                kind, name, (call_args, kwargs) = conn.recv()
-            except (EOFError, OSError):
-                break  # the host is gone
-            if kind == "stop":
-                break
-            try:
-                conn.send(("ok", _answer(fake, kind, name, call_args, kwargs)))
-            except Exception as error:  # noqa: BLE001 - the parent re-raises it
-                conn.send(("error", error))
-    finally:
-        fake.stop()
-        state.close()
-    return 0
+def _close(fake: _SharedStateKobuki) -> None:
+    fake.stop()
+    fake._shared.close()
 
 
 if __name__ == "__main__":
-    raise SystemExit(main())
+    raise SystemExit(serve(_build, _answer, _close))

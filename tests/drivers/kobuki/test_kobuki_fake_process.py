@@ -1,12 +1,25 @@
 """The fake firmware in a process of its own: the same interface, timing of its own."""
 
 import random
+import subprocess
+import sys
 import time
+from pathlib import Path
 
 import pytest
 
 from drivers.kobuki.driver import KobukiDriver
 from drivers.kobuki.fake_process import FakeKobukiProcess, SharedBaseState
+
+ROOT = Path(__file__).resolve().parents[3]
+
+
+def pid_alive(pid: int) -> bool:
+    try:
+        with open(f"/proc/{pid}/stat") as stat:  # a zombie waiting for its reaper is gone too
+            return stat.read().split(")")[-1].split()[0] != "Z"
+    except FileNotFoundError:
+        return False
 
 
 def wait_for(predicate, timeout=3.0):
@@ -57,20 +70,22 @@ def test_it_streams_while_the_host_process_is_busy(process_fake):
 
 
 def test_a_child_that_cannot_start_says_why(process_fake):
-    with pytest.raises(RuntimeError, match="ValueError: slip must be"):
+    with pytest.raises(ValueError, match="slip must be"):
         FakeKobukiProcess(slip=2.0).start()
     process_fake.disconnect(downtime_s=0.2)  # still answering after a failed sibling
     assert wait_for(lambda: process_fake.slave_name != "")
 
 
-def test_the_child_stops_when_the_host_goes_away(tmp_path):
-    fake = FakeKobukiProcess().start()
-    child = fake._process
-    fake._conn.close()  # as if the host died: its end of the socket closes
-    child.wait(timeout=5.0)
-    assert child.returncode == 0
-    fake._conn = None
-    fake.stop()
+def test_the_child_stops_when_the_host_goes_away():
+    # A host that dies without a word (SIGKILL): the child sees its sockets close and stops.
+    host = subprocess.run(
+        [sys.executable, "-c", "import os, sys; from drivers.kobuki.fake_process import "
+         "FakeKobukiProcess; f = FakeKobukiProcess().start(); print(f.pid, flush=True); "
+         "os.kill(os.getpid(), 9)"],
+        capture_output=True, text=True, timeout=60, cwd=ROOT,
+    )
+    child = int(host.stdout.split()[0])
+    assert wait_for(lambda: not pid_alive(child), timeout=10.0)
 
 
 def test_shared_state_round_trips(tmp_path):

@@ -1,0 +1,255 @@
+"""An object served from a child process of its own: requests over one socket, events over another.
+
+A device whose timing must not depend on the host's Python (the Kobuki driver's reader and its
+safety stops; the fake Kobuki's 20 ms stream) runs in ``python -m <module>``: a plain subprocess,
+not :mod:`multiprocessing`'s spawn, which re-imports the caller's main script. The host side is a
+:class:`ChildProcess`; the child's ``main`` calls :func:`serve`.
+
+* **requests**: ``request(kind, name, args, kwargs)`` -> the child's ``answer(...)``, or its
+  exception raised again in the host (a :class:`RemoteError` unless :func:`register_error`
+  named the class);
+* **events**: the child's ``emit(event)`` never blocks the child (a queue and a sender thread);
+  the host's ``on_event`` runs on a thread of its own, in order;
+* if the host dies, the child sees its sockets close and stops; if the child dies, requests
+  raise :class:`ChildGone`.
+"""
+
+from __future__ import annotations
+
+import argparse
+import contextlib
+import importlib
+import logging
+import queue
+import socket
+import subprocess
+import sys
+import threading
+from collections.abc import Callable
+from multiprocessing.connection import Connection
+from typing import Any
+
+log = logging.getLogger(__name__)
+
+START_TIMEOUT_S = 30.0
+REQUEST_TIMEOUT_S = 10.0
+
+
+class ChildGone(RuntimeError):
+    """The child process is not running (never started, stopped, or died)."""
+
+
+class RemoteError(RuntimeError):
+    """An exception in the child whose class the host does not rebuild."""
+
+
+def encode_error(error: BaseException) -> tuple[str, str]:
+    """(``module:QualName``, message): exceptions with custom constructors do not unpickle."""
+    kind = type(error)
+    return f"{kind.__module__}:{kind.__qualname__}", str(error)
+
+
+def decode_error(encoded: tuple[str, str]) -> Exception:
+    """The exception :func:`encode_error` described, of its own class when it is an Exception."""
+    path, message = encoded
+    module_name, _, qualname = path.partition(":")
+    try:
+        kind: Any = importlib.import_module(module_name)
+        for part in qualname.split("."):
+            kind = getattr(kind, part)
+    except (ImportError, AttributeError):
+        kind = None
+    if not (isinstance(kind, type) and issubclass(kind, Exception)):
+        return RemoteError(f"{path}: {message}")
+    error = kind.__new__(kind)
+    Exception.__init__(error, message)  # the message as raised; no custom __init__ re-run
+    return error
+
+
+class ChildProcess:
+    """The host's side of an object served by ``python -m module`` (see :func:`serve`).
+
+    Args:
+        module: the child's module (its ``main()`` calls :func:`serve`).
+        options: sent to the child's ``build`` (picklable).
+        on_event: called with each event the child emits (on the host's event thread).
+        name: for thread names and messages.
+    """
+
+    def __init__(self, module: str, options: dict, *, name: str,
+                 on_event: Callable[[Any], None] | None = None) -> None:
+        self.module = module
+        self.name = name
+        self._options = options
+        self._on_event = on_event
+        self._process: subprocess.Popen | None = None
+        self._requests: Connection | None = None
+        self._events: Connection | None = None
+        self._lock = threading.Lock()
+        self._event_thread: threading.Thread | None = None
+
+    @property
+    def running(self) -> bool:
+        return self._process is not None and self._process.poll() is None
+
+    @property
+    def pid(self) -> int | None:
+        return None if self._process is None else self._process.pid
+
+    def start(self) -> Any:
+        """Start the child; returns what its ``build`` reported as ready.
+
+        Raises:
+            the child's exception if ``build`` failed (rebuilt in this process), or
+            ChildGone: it did not come up within START_TIMEOUT_S.
+        """
+        requests_ours, requests_theirs = socket.socketpair()
+        events_ours, events_theirs = socket.socketpair()
+        fds = (requests_theirs.fileno(), events_theirs.fileno())
+        self._process = subprocess.Popen(
+            [sys.executable, "-m", self.module, "--requests-fd", str(fds[0]),
+             "--events-fd", str(fds[1])],
+            pass_fds=fds, stdin=subprocess.DEVNULL,
+        )  # fmt: skip
+        requests_theirs.close()
+        events_theirs.close()
+        self._requests = Connection(requests_ours.detach())
+        self._events = Connection(events_ours.detach())
+        self._event_thread = threading.Thread(target=self._dispatch_events, daemon=True,
+                                              name=f"{self.name}-events")
+        self._event_thread.start()
+        self._requests.send(self._options)
+        if not self._requests.poll(START_TIMEOUT_S):
+            self.stop()
+            raise ChildGone(f"{self.name} did not start in {START_TIMEOUT_S:.0f} s")
+        try:
+            status, value = self._requests.recv()
+        except (EOFError, OSError):
+            self.stop()
+            raise ChildGone(f"{self.name} exited while starting") from None
+        if status != "ready":
+            self.stop()
+            raise decode_error(value)
+        return value
+
+    def request(self, kind: str, name: str, args: tuple = (), kwargs: dict | None = None,
+                *, timeout_s: float = REQUEST_TIMEOUT_S) -> Any:
+        """Ask the child; its answer, or its exception raised here.
+
+        Raises:
+            ChildGone: the child is not running or did not answer within ``timeout_s``.
+        """
+        with self._lock:
+            conn = self._requests
+            if conn is None:
+                raise ChildGone(f"{self.name} is not running")
+            try:
+                conn.send((kind, name, args, kwargs or {}))
+                if not conn.poll(timeout_s):
+                    raise ChildGone(f"{self.name} did not answer {name!r} in {timeout_s:.1f} s")
+                status, value = conn.recv()
+            except (EOFError, OSError) as error:
+                raise ChildGone(f"{self.name} went away: {error}") from None
+        if status == "error":
+            raise decode_error(value)
+        return value
+
+    def stop(self, *, timeout_s: float = 3.0) -> None:
+        """Ask the child to stop, wait for it (kill it if it does not), close the sockets."""
+        process, self._process = self._process, None
+        with self._lock:
+            requests, self._requests = self._requests, None
+            if requests is not None:
+                with contextlib.suppress(OSError, EOFError):
+                    requests.send(("stop", "", (), {}))
+                    if requests.poll(timeout_s):
+                        requests.recv()
+                requests.close()
+        if process is not None:
+            try:
+                process.wait(timeout=timeout_s)
+            except subprocess.TimeoutExpired:
+                log.warning("%s did not stop in %.1f s: killed", self.name, timeout_s)
+                process.kill()
+                process.wait(timeout=1.0)
+        if self._event_thread is not None:
+            self._event_thread.join(timeout=timeout_s)
+            self._event_thread = None
+        if self._events is not None:
+            self._events.close()
+            self._events = None
+
+    def _dispatch_events(self) -> None:
+        events = self._events
+        while events is not None:
+            try:
+                event = events.recv()
+            except (EOFError, OSError):
+                return  # the child is gone
+            if self._on_event is None:
+                continue
+            try:
+                self._on_event(event)
+            except Exception:
+                log.exception("%s: the event handler failed on %r", self.name, event)
+
+
+Build = Callable[[dict, Callable[[Any], None]], tuple[Any, Any]]
+Answer = Callable[[Any, str, str, tuple, dict], Any]
+
+
+def serve(build: Build, answer: Answer, close: Callable[[Any], None],
+          argv: list[str] | None = None) -> int:
+    """The child's main loop: build the object, answer requests, stop when told or orphaned.
+
+    Args:
+        build: ``build(options, emit) -> (obj, ready_value)``; ``emit(event)`` sends an event
+            to the host without ever blocking the caller.
+        answer: ``answer(obj, kind, name, args, kwargs) -> value`` for each request.
+        close: ``close(obj)`` on the way out, whatever ended the loop.
+        argv: the command line (default ``sys.argv[1:]``).
+    """
+    parser = argparse.ArgumentParser()
+    parser.add_argument("--requests-fd", type=int, required=True)
+    parser.add_argument("--events-fd", type=int, required=True)
+    args = parser.parse_args(argv)
+    requests = Connection(args.requests_fd)
+    outbox: queue.SimpleQueue = queue.SimpleQueue()
+    sender = threading.Thread(target=_send_events, args=(outbox, Connection(args.events_fd)),
+                              name="events", daemon=True)
+    sender.start()
+    try:
+        obj, ready = build(requests.recv(), outbox.put)
+    except Exception as error:  # noqa: BLE001 - reported to the host, which raises it
+        requests.send(("failed", encode_error(error)))
+        return 1
+    requests.send(("ready", ready))
+    try:
+        while True:
+            try:
+                kind, name, call_args, kwargs = requests.recv()
+            except (EOFError, OSError):
+                break  # the host is gone
+            if kind == "stop":
+                break
+            try:
+                reply = ("ok", answer(obj, kind, name, call_args, kwargs))
+            except Exception as error:  # noqa: BLE001 - the host re-raises it
+                reply = ("error", encode_error(error))
+            requests.send(reply)
+    finally:
+        close(obj)
+        outbox.put(None)
+        sender.join(timeout=2.0)
+        with contextlib.suppress(OSError, EOFError):
+            requests.send(("stopped", None))
+    return 0
+
+
+def _send_events(outbox: queue.SimpleQueue, events: Connection) -> None:
+    while (event := outbox.get()) is not None:
+        try:
+            events.send(event)
+        except (OSError, EOFError):
+            return  # the host is gone
+    events.close()
