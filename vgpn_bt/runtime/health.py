@@ -9,9 +9,8 @@ from collections.abc import Callable
 class DebouncedHealth:
     """Unhealthy only after ``check()`` has been false for ``grace_s`` without a break.
 
-    A serial link that misses one 20 ms frame under load is ``stale`` for a moment; the robot
-    should stop for a lost base, not for a blip (the driver's own watchdog stops the wheels
-    after 0.6 s without commands anyway).
+    A device that misses a beat under load (a camera frame late) is failing for a moment; the
+    robot should stop for a lost device, not for a blip.
 
     Args:
         check: returns True while the device is usable.
@@ -36,9 +35,32 @@ class DebouncedHealth:
         return now - self._failing_since < self.grace_s
 
 
-def base_streaming(base: object) -> Callable[[], bool]:
-    """The Kobuki driver's link is streaming (debounced)."""
-    return DebouncedHealth(lambda: base.connection.state == "streaming")
+def base_streaming(base: object, *, grace_s: float | None = None,
+                   clock: Callable[[], float] = time.monotonic) -> Callable[[], bool]:
+    """The Kobuki driver's link is usable: streaming, or stale for less than ``grace_s`` since
+    its last good frame (a blip). A port that went away (disconnected, reopening, identifying)
+    or a faulted link is unusable at once: the operating system, not a timer, said so.
+
+    Args:
+        base: the ``KobukiDriver`` (``connection.state``, ``odometry().stamp``).
+        grace_s: how long after the last good frame a stale link still counts as usable;
+            default half the navigation's ``odometry_timeout_s``, so that the guard has
+            faulted the robot ("my base is not working") before a goal gives up on the silent
+            base (which the motion leaves would explain as "I can't get there").
+        clock: monotonic seconds, the clock the driver stamps frames with.
+    """
+    if grace_s is None:
+        from vgpn_bt.navigation.service import NavigationConfig  # heavy: only when used
+
+        grace_s = NavigationConfig.odometry_timeout_s / 2
+
+    def usable() -> bool:
+        state = base.connection.state
+        if state == "streaming":
+            return True
+        return state == "stale" and clock() - base.odometry().stamp < grace_s
+
+    return usable
 
 
 def listener_alive(listener: object, *, clock: Callable[[], float] = time.monotonic
