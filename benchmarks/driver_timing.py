@@ -6,8 +6,8 @@ Run: ``.venv/bin/python benchmarks/driver_timing.py [--interactions N] [--estima
 The bundled scenarios are played in turn, with audio (the user's voice synthesised and heard by
 the real wake-word and STT path) and the pose network (``--estimator``, default the real
 ``openpose-mobilenet``; ``oracle`` for the renderer's keypoints), until N interactions have run.
-The fake base runs in a process of its own (as in ``vgpn sim``), so the figures are the robot
-process's, not a starved fake's. Measured:
+The fake base and the driver run as in ``vgpn sim`` (each in a process of its own;
+``--in-process`` puts the driver back in the robot's process, as before issue 14). Measured:
 
 * **frame gaps**: host time between the driver's handling of consecutive feedback frames (the
   base streams every 20 ms): p50, p99, p99.9, max;
@@ -36,6 +36,7 @@ sys.path.insert(0, str(ROOT))
 
 from drivers.kobuki.driver import KobukiDriver  # noqa: E402
 from drivers.kobuki.events import ConnectionEvent  # noqa: E402
+from drivers.kobuki.timing import combine  # noqa: E402
 from vgpn_bt.runtime import simulation  # noqa: E402
 from vgpn_bt.sim import bundled_scenarios  # noqa: E402
 from vgpn_bt.sim.world import SimWorld  # noqa: E402
@@ -55,22 +56,15 @@ def percentiles(values: list[float]) -> dict[str, float]:
             "max": round(ordered[-1], 2)}
 
 
-class TimedDriver(KobukiDriver):
-    """The driver, noting when it handles each frame and each change of its link."""
+class StaleCounter:
+    """Counts the link's changes to ``stale`` (a driver listener)."""
 
-    def __init__(self, *args, **kwargs) -> None:
-        super().__init__(*args, **kwargs)
-        self.handled: list[float] = []
-        self.stale = 0
-        self.add_listener(self._count_stale)
+    def __init__(self) -> None:
+        self.count = 0
 
-    def _handle_frame(self, frame, now: float) -> None:
-        self.handled.append(time.monotonic())
-        super()._handle_frame(frame, now)
-
-    def _count_stale(self, event: object) -> None:
+    def __call__(self, event: object) -> None:
         if isinstance(event, ConnectionEvent) and event.state == "stale":
-            self.stale += 1
+            self.count += 1
 
 
 class BumperPresser:
@@ -118,19 +112,31 @@ def _run_into(result: dict, path: Path, **options) -> None:
     result.update(simulation.run_scenario(path, **options))
 
 
-def run(interactions: int, *, estimator: str, text: bool, seed: int = 1) -> dict:
+def run(interactions: int, *, estimator: str, text: bool, in_process: bool,
+        seed: int = 1) -> dict:
     rng = random.Random(seed)
-    drivers: list[TimedDriver] = []
+    timings: list[dict] = []
+    stale = StaleCounter()
     latencies: list[float] = []
     worlds: list[SimWorld] = []
     original_start_base, original_from_scenario = simulation.start_base, SimWorld.from_scenario
 
-    def start_timed_base(port: str, **kwargs) -> TimedDriver:
-        driver = TimedDriver(port).start()
-        driver.wait_until_streaming(timeout=10.0)
-        driver.reset_odometry()
-        drivers.append(driver)
-        return driver
+    def start_measured_base(port: str, **kwargs):
+        if in_process:
+            base = KobukiDriver(port).start()
+            base.wait_until_streaming(timeout=10.0)
+            base.reset_odometry()
+        else:
+            base = original_start_base(port, **kwargs)
+        base.add_listener(stale)
+        stop = base.stop
+
+        def record_then_stop() -> None:
+            timings.append(base.frame_timing())
+            stop()
+
+        base.stop = record_then_stop
+        return base
 
     def capture_world(*args, **kwargs) -> SimWorld:
         world = original_from_scenario(*args, **kwargs)
@@ -139,7 +145,7 @@ def run(interactions: int, *, estimator: str, text: bool, seed: int = 1) -> dict
 
     done = 0
     scenarios = sorted(bundled_scenarios())
-    simulation.start_base = start_timed_base
+    simulation.start_base = start_measured_base
     SimWorld.from_scenario = capture_world
     try:
         while done < interactions:
@@ -164,14 +170,15 @@ def run(interactions: int, *, estimator: str, text: bool, seed: int = 1) -> dict
     finally:
         simulation.start_base = original_start_base
         SimWorld.from_scenario = original_from_scenario
-    gaps = [(later - earlier) * 1000.0 for driver in drivers
-            for earlier, later in zip(driver.handled, driver.handled[1:], strict=False)]
+    gaps = combine(timings)
+    del gaps["bins"]
     return {
         "interactions": done,
         "estimator": estimator,
         "audio": not text,
-        "frame_gap_ms": percentiles(gaps),
-        "false_stale": sum(d.stale for d in drivers),
+        "driver": "in the robot's process" if in_process else "in a process of its own",
+        "frame_gap_ms": gaps,
+        "false_stale": stale.count,
         "hazard_to_zero_ms": percentiles(latencies),
     }
 
@@ -181,9 +188,12 @@ def main() -> int:
     parser.add_argument("--interactions", type=int, default=20)
     parser.add_argument("--estimator", default="openpose-mobilenet")
     parser.add_argument("--text", action="store_true", help="no audio (lighter load)")
+    parser.add_argument("--in-process", action="store_true",
+                        help="the driver in the robot's process (the old arrangement)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
-    report = run(args.interactions, estimator=args.estimator, text=args.text)
+    report = run(args.interactions, estimator=args.estimator, text=args.text,
+                 in_process=args.in_process)
     if args.json:
         print(json.dumps(report))
     else:

@@ -10,6 +10,8 @@ not :mod:`multiprocessing`'s spawn, which re-imports the caller's main script. T
   named the class);
 * **events**: the child's ``emit(event)`` never blocks the child (a queue and a sender thread);
   the host's ``on_event`` runs on a thread of its own, in order;
+* **logs**: the child's log records (INFO and above) are logged again in the host, under the
+  same logger names, so they land wherever the host's logging sends its own;
 * if the host dies, the child sees its sockets close and stops; if the child dies, requests
   raise :class:`ChildGone`.
 """
@@ -26,6 +28,7 @@ import subprocess
 import sys
 import threading
 from collections.abc import Callable
+from dataclasses import dataclass
 from multiprocessing.connection import Connection
 from typing import Any
 
@@ -33,6 +36,27 @@ log = logging.getLogger(__name__)
 
 START_TIMEOUT_S = 30.0
 REQUEST_TIMEOUT_S = 10.0
+
+
+@dataclass(frozen=True)
+class LogLine:
+    """A log record of the child's, on its way to the host's logging."""
+
+    logger: str
+    level: int
+    message: str
+
+
+class _ForwardLogs(logging.Handler):
+    def __init__(self, emit: Callable[[Any], None]) -> None:
+        super().__init__(level=logging.INFO)
+        self._emit = emit
+
+    def emit(self, record: logging.LogRecord) -> None:
+        message = record.getMessage()
+        if record.exc_info:
+            message += "\n" + logging.Formatter().formatException(record.exc_info)
+        self._emit(LogLine(record.name, record.levelno, message))
 
 
 class ChildGone(RuntimeError):
@@ -186,6 +210,9 @@ class ChildProcess:
                 event = events.recv()
             except (EOFError, OSError):
                 return  # the child is gone
+            if isinstance(event, LogLine):
+                logging.getLogger(event.logger).log(event.level, "%s", event.message)
+                continue
             if self._on_event is None:
                 continue
             try:
@@ -218,6 +245,9 @@ def serve(build: Build, answer: Answer, close: Callable[[Any], None],
     sender = threading.Thread(target=_send_events, args=(outbox, Connection(args.events_fd)),
                               name="events", daemon=True)
     sender.start()
+    root = logging.getLogger()
+    root.addHandler(_ForwardLogs(outbox.put))
+    root.setLevel(logging.INFO)
     try:
         obj, ready = build(requests.recv(), outbox.put)
     except Exception as error:  # noqa: BLE001 - reported to the host, which raises it

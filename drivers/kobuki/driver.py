@@ -89,6 +89,7 @@ from drivers.kobuki.kinematics import velocity_to_arc
 from drivers.kobuki.odometry import DiffDriveOdometry, Odometry
 from drivers.kobuki.packet_finder import FinderStats, Frame, PacketFinder
 from drivers.kobuki.protocol import BAUDRATE
+from drivers.kobuki.timing import GapHistogram
 
 log = logging.getLogger(__name__)
 
@@ -191,6 +192,7 @@ class KobukiDriver:
         self._bytes_since_open = 0
         self._frames_since_open = 0
         self._fault: KobukiError | None = None
+        self._frame_gaps = GapHistogram()
         self._stop = threading.Event()
         self._thread: threading.Thread | None = None
         self.connection = ConnectionLifecycle(on_change=self._connection_changed)
@@ -342,6 +344,10 @@ class KobukiDriver:
                 **self._records,
             )
 
+    def frame_timing(self) -> dict:
+        """Gaps between the frames the reader handled since start (``timing.GapHistogram``)."""
+        return self._frame_gaps.to_json()
+
     def add_listener(self, callback: Listener) -> None:
         """``callback(event)`` for every edge event and connection change (reader thread)."""
         with self._lock:
@@ -376,6 +382,7 @@ class KobukiDriver:
             self._opened_at = time.monotonic()
             self._bytes_since_open = 0
             self._frames_since_open = 0
+        self._frame_gaps.restart()
         self.connection.opened(reason=f"{self.port} open")
 
     def _open_error(self, error: Exception) -> KobukiError:
@@ -506,6 +513,7 @@ class KobukiDriver:
 
     def _handle_frame(self, frame: Frame, now: float) -> None:
         events: list = []
+        self._frame_gaps.mark(time.monotonic())
         with self._lock:
             self._last_frame = now
             self._frames_since_open += 1

@@ -64,25 +64,29 @@ class DeviceStartError(RuntimeError):
 def start_base(port: str, *, timeout_s: float = BASE_START_TIMEOUT_S) -> Any:
     """The Kobuki driver on ``port``, streaming, with its odometry at zero.
 
+    The driver runs in a process of its own (``drivers.kobuki.driver_process``): the robot's
+    Python work would otherwise hold up its reader and its hazard stops for tenths of a second.
+
     Args:
         port: the serial port (``/dev/kobuki``, or the fake firmware's pty).
         timeout_s: how long to wait for the base to stream.
 
     Returns:
-        The started ``drivers.kobuki.driver.KobukiDriver`` (the caller stops it).
+        The started ``drivers.kobuki.driver_process.KobukiDriverProcess`` (the caller stops it).
 
     Raises:
         DeviceStartError: "Kobuki on <port>: <why>"; the driver is stopped again.
     """
-    from drivers.kobuki.driver import KobukiDriver
+    from drivers.child_process import ChildGone
+    from drivers.kobuki.driver_process import KobukiDriverProcess
     from drivers.kobuki.errors import KobukiError
 
-    base = KobukiDriver(port)
+    base = KobukiDriverProcess(port)
     try:
         base.start()
         base.wait_until_streaming(timeout=timeout_s)
         base.reset_odometry()
-    except KobukiError as error:
+    except (KobukiError, ChildGone) as error:
         base.stop()
         raise DeviceStartError(f"Kobuki on {port}: {error}") from error
     except BaseException:

@@ -97,7 +97,7 @@ def test_the_watchdog_writes_zero(fake):
 
 def test_stop_writes_zero(moving, fake):
     moving.stop()
-    assert fake.commanded == (0, 0)
+    assert wait_for(lambda: fake.commanded == (0, 0), timeout=1.0)  # the fake reads on its own
     assert stands_still(fake)
 
 
@@ -107,7 +107,7 @@ def test_a_fault_after_a_reflash_leaves_the_base_stopped(moving, fake):
     fake.set_firmware_version((2, 0, 0))
     fake.disconnect(downtime_s=0.3)
     assert wait_for(lambda: moving.connection.state == "faulted", timeout=5.0)
-    assert fake.commanded == (0, 0)
+    assert wait_for(lambda: fake.commanded == (0, 0), timeout=1.0)
     assert stands_still(fake)
 
 
