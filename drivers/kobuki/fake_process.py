@@ -94,6 +94,7 @@ class FakeKobukiProcess:
         self._state.write(tuple(float(v) for v in options.get("pose", (0.0, 0.0, 0.0))), (0, 0))
         self._child = ChildProcess(__name__, {**options, "link_dir": self._link_dir},
                                    name="fake-kobuki")
+        self._final: tuple[tuple[float, float, float], tuple[int, int]] | None = None
 
     # ----------------------------------------------------------------- lifecycle
 
@@ -108,9 +109,14 @@ class FakeKobukiProcess:
         return self
 
     def stop(self) -> None:
-        """Stop the child (the pty and the symlink go with it) and remove the link directory."""
+        """Stop the child (the pty and the symlink go with it) and remove the link directory.
+
+        The pose and command stay readable: they are the last ones the child published.
+        """
         self._child.stop()
-        self._state.close()
+        if self._final is None:
+            self._final = self._state.read()
+            self._state.close()
         shutil.rmtree(self._link_dir, ignore_errors=True)
 
     def __enter__(self) -> FakeKobukiProcess:
@@ -134,12 +140,12 @@ class FakeKobukiProcess:
     @property
     def true_pose(self) -> tuple[float, float, float]:
         """(x, y, theta) in the world frame, as of the child's latest step."""
-        return self._state.read()[0]
+        return self._published()[0]
 
     @property
     def commanded(self) -> tuple[int, int]:
         """The last base-control command the child received: (speed mm/s, radius mm)."""
-        return self._state.read()[1]
+        return self._published()[1]
 
     @property
     def moving(self) -> bool:
@@ -152,6 +158,9 @@ class FakeKobukiProcess:
     @log_commands.setter
     def log_commands(self, enabled: bool) -> None:
         self._child.request("set", "log_commands", (bool(enabled),))
+
+    def _published(self) -> tuple[tuple[float, float, float], tuple[int, int]]:
+        return self._state.read() if self._final is None else self._final
 
     def __getattr__(self, name: str) -> Any:
         if name in _CALLS:

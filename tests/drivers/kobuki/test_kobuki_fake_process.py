@@ -56,6 +56,9 @@ def test_it_drives_like_the_thread_fake(process_fake):
                    for arrival, command in fake.command_log)
         fake.set_bumper(0)
     assert fake.frames_sent > 10
+    last = fake.true_pose
+    fake.stop()
+    assert fake.true_pose == last and fake.commanded == (0, 0)  # the last published, kept
     with pytest.raises(AttributeError):
         fake.no_such_thing  # noqa: B018 - the proxy forwards only the fake's interface
 
