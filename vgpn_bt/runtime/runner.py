@@ -4,6 +4,7 @@ tick-by-tick snapshots, and shuts down safely (base stopped first) on SIGINT / S
 
 from __future__ import annotations
 
+import contextlib
 import json
 import logging
 import math
@@ -164,8 +165,21 @@ class TreeRunner:
                 "statuses": {name: status.name for name, status in statuses.items()},
                 "blackboard": {key: summarise(value) for key, value in board.items()},
             }
-            self._snapshots.write(json.dumps(record, default=str) + "\n")
+            self._record(json.dumps(record, default=str) + "\n")
         return changes
+
+    def _record(self, line: str) -> None:
+        """Append one snapshot line, flushed; a failing disk ends the recording, not the robot
+        (the lines written so far stay whole: each is written and flushed on its own)."""
+        try:
+            self._snapshots.write(line)
+            self._snapshots.flush()
+        except OSError as error:
+            logger.error("recording %s stopped at tick %d: %s", self._snapshots.name,
+                         self.tree.count, error)
+            with contextlib.suppress(OSError):
+                self._snapshots.close()
+            self._snapshots = None
 
     def run(self, *, until: Callable[[], bool] | None = None,
             max_duration_s: float | None = None, handle_signals: bool = True) -> str:
@@ -232,5 +246,6 @@ class TreeRunner:
         if services.mode is not None and services.mode.may_shutdown():
             services.mode.shutdown()
         if self._snapshots is not None:
-            self._snapshots.close()
+            with contextlib.suppress(OSError):  # a full disk was already reported
+                self._snapshots.close()
         logger.info("shut down after %d ticks (%s)", self.tree.count, self.stop_reason or "-")

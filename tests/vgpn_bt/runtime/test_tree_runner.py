@@ -139,3 +139,22 @@ def test_shutdown_cancels_a_job_blocked_on_the_world(tmp_path):
     assert job.status == py_trees.common.Status.INVALID
     executor.shutdown(wait=True)  # returns: the blocked wait saw its cancel event
     py_trees.blackboard.Blackboard.clear()
+
+
+def test_a_full_disk_ends_the_recording_not_the_robot(tmp_path, caplog):
+    # /dev/full refuses every write with ENOSPC, as a full disk does.
+    py_trees.blackboard.Blackboard.clear()
+    services = Services(executor=ThreadPoolExecutor(max_workers=2), base=FakeBase(),
+                        navigation=ScriptedNavigation(), mode=RobotMode())
+    loaded = load_tree(tmp_path / "t.xml", build_registry(services), text=TREE)
+    runner = TreeRunner(loaded, services=services, rate_hz=100.0, snapshot_path="/dev/full")
+    py_trees.blackboard.Blackboard.set("/target/goal", Pose2D(1.0, 0.0, 0.0))
+    runner.setup()
+    caplog.set_level(logging.ERROR, logger="vgpn_bt.runtime.runner")
+    try:
+        reason = runner.run(until=lambda: runner.count >= 5, handle_signals=False)
+    finally:
+        services.executor.shutdown(wait=False)
+    assert reason == "done" and runner.count == 5
+    errors = [r.getMessage() for r in caplog.records if r.levelno == logging.ERROR]
+    assert len(errors) == 1 and "/dev/full" in errors[0] and "No space left" in errors[0]
