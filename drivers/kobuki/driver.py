@@ -71,7 +71,7 @@ from drivers.kobuki.errors import (
     PortOpenFailed,
     PortPermissionDenied,
 )
-from drivers.kobuki.events import ConnectionEvent, EdgeDetector
+from drivers.kobuki.events import ConnectionEvent, EdgeDetector, notify
 from drivers.kobuki.feedback import (
     BasicSensorData,
     CliffADC,
@@ -678,8 +678,4 @@ class KobukiDriver:
     def _emit(self, event: object) -> None:
         with self._lock:
             listeners = list(self._listeners)
-        for listener in listeners:
-            try:
-                listener(event)
-            except Exception:
-                log.exception("kobuki listener %r failed on %r", listener, event)
+        notify(listeners, event)

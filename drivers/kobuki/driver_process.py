@@ -19,13 +19,12 @@ child process (:mod:`drivers.child_process`) that does nothing else, and speaks 
 
 from __future__ import annotations
 
-import logging
 import threading
 from typing import Any
 
 from drivers.child_process import ChildProcess, serve
 from drivers.kobuki.driver import KobukiDriver
-from drivers.kobuki.events import ConnectionEvent
+from drivers.kobuki.events import ConnectionEvent, notify
 from drivers.kobuki.kinematics import velocity_to_arc
 
 #: KobukiDriver methods the host may call (each a request to the child).
@@ -34,8 +33,6 @@ _CALLS = frozenset({
     "snapshot", "frame_timing", "play_sound", "play_tone", "set_led", "set_digital_outputs",
     "set_power_rail", "set_controller_gain", "request_controller_gain",
 })  # fmt: skip
-log = logging.getLogger(__name__)
-
 _STOP_TIMEOUT_S = 5.0
 #: Beyond the caller's own timeout, how long a wait_until_streaming request may take to answer.
 _WAIT_MARGIN_S = 5.0
@@ -149,11 +146,7 @@ class KobukiDriverProcess:
             self.connection.update(event)
         with self._listeners_lock:
             listeners = list(self._listeners)
-        for listener in listeners:
-            try:
-                listener(event)
-            except Exception:
-                log.exception("kobuki listener %r failed on %r", listener, event)
+        notify(listeners, event)
 
 
 def _build(options: dict, emit) -> tuple[KobukiDriver, str]:

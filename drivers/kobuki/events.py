@@ -7,6 +7,8 @@ charger state give one event on the first reading and one on every change after 
 
 from __future__ import annotations
 
+import logging
+from collections.abc import Callable, Iterable
 from dataclasses import dataclass
 
 from drivers.kobuki.battery import BatteryLevel, BatteryStatus
@@ -121,3 +123,13 @@ class EdgeDetector:
         self._wheel_drop, self._buttons = basic.wheel_drop, basic.buttons
         self._charger, self._battery = charger, battery.level
         return events
+
+
+def notify(listeners: Iterable[Callable[[object], None]], event: object) -> None:
+    """Call each listener with ``event``; one that raises is logged and the others still hear."""
+    for listener in listeners:
+        try:
+            listener(event)
+        except Exception:
+            logging.getLogger(__name__).exception("kobuki listener %r failed on %r",
+                                                  listener, event)

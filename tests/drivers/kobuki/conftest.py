@@ -1,9 +1,22 @@
-"""Fixtures: a fake Kobuki on a real pty and the real driver connected to it."""
+"""Fixtures: a fake Kobuki on a real pty and the real driver connected to it; ``wait_for``."""
+
+import time
 
 import pytest
 
 from drivers.kobuki.driver import KobukiDriver
 from drivers.kobuki.fake_firmware import FakeKobuki
+
+
+def wait_for(predicate, timeout: float = 5.0) -> bool:
+    """Whether ``predicate()`` becomes true within ``timeout`` seconds (polled every 10 ms): the
+    fake and the driver run on threads or processes of their own."""
+    end = time.monotonic() + timeout
+    while time.monotonic() < end:
+        if predicate():
+            return True
+        time.sleep(0.01)
+    return predicate()
 
 
 @pytest.fixture

@@ -31,6 +31,8 @@ from drivers.kobuki.events import (
 from drivers.kobuki.fake_firmware import FakeKobuki
 from drivers.kobuki.feedback import BasicSensorData
 
+from .conftest import wait_for
+
 
 class Recorder:
     """Collects events from the driver's thread."""
@@ -50,14 +52,6 @@ class Recorder:
     def states(self):
         return [event.state for event in self.of(ConnectionEvent)]
 
-
-def wait_for(predicate, timeout=3.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return predicate()
 
 
 def frames_seen(driver):

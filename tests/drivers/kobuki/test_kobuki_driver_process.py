@@ -14,6 +14,8 @@ from drivers.kobuki.errors import PortNotFound
 from drivers.kobuki.events import BumperEvent, ConnectionEvent
 from drivers.kobuki.fake_process import FakeKobukiProcess
 
+from .conftest import wait_for
+
 ROOT = Path(__file__).resolve().parents[3]
 #: Long enough that the host's interpreter lock is held well past the driver's 0.6 s watchdog.
 _RNG = random.Random(3)
@@ -28,14 +30,6 @@ def hold_the_interpreter() -> float:
     sorted(GIL_HOG)
     return (started + time.monotonic()) / 2.0
 
-
-def wait_for(predicate, timeout=5.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return predicate()
 
 
 @pytest.fixture

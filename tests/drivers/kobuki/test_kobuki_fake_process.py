@@ -3,13 +3,14 @@
 import random
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import pytest
 
 from drivers.kobuki.driver import KobukiDriver
 from drivers.kobuki.fake_process import FakeKobukiProcess, SharedBaseState
+
+from .conftest import wait_for
 
 ROOT = Path(__file__).resolve().parents[3]
 
@@ -21,14 +22,6 @@ def pid_alive(pid: int) -> bool:
     except FileNotFoundError:
         return False
 
-
-def wait_for(predicate, timeout=3.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return predicate()
 
 
 @pytest.fixture

@@ -15,6 +15,8 @@ from drivers.kobuki.driver import KobukiDriver
 from drivers.kobuki.events import BumperEvent, CliffEvent, WheelDropEvent
 from drivers.kobuki.kinematics import arc_to_velocity, velocity_to_arc
 
+from .conftest import wait_for
+
 FORWARD = velocity_to_arc(0.2, 0.0)
 BACK_OFF = velocity_to_arc(-0.1, 0.4)
 SPIN = velocity_to_arc(0.0, 0.5)
@@ -39,14 +41,6 @@ class HazardMarker:
             self.edges.append(active)
             self.driver.play_sound("on" if active else "off")
 
-
-def wait_for(predicate, timeout=3.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return predicate()
 
 
 def after_mark(fake, name):

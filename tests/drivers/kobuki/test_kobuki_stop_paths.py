@@ -13,16 +13,10 @@ from drivers.kobuki.commands import BaseControl
 from drivers.kobuki.driver import KobukiDriver
 from drivers.kobuki.kinematics import velocity_to_arc
 
+from .conftest import wait_for
+
 FORWARD = velocity_to_arc(0.2, 0.0)
 
-
-def wait_for(predicate, timeout=3.0):
-    end = time.monotonic() + timeout
-    while time.monotonic() < end:
-        if predicate():
-            return True
-        time.sleep(0.01)
-    return predicate()
 
 
 def drive_forward(driver, fake):
