@@ -37,10 +37,11 @@
        What is heard goes to /interjection/*, never to the command being carried out. A stop,
        or words not made out (perhaps a stop said in noise: when in doubt, stop), is left to
        the StopNotHeard guard above the motion; any other command is answered "I am busy. Say
-       stop to stop me." and changes nothing. Never fails. -->
+       stop to stop me." and changes nothing. Fails only when that answer cannot be said
+       (speech_failed): a robot that cannot speak stops the motion and ends the interaction. -->
   <BehaviorTree ID="ListenWhileActing">
     <KeepRunningUntilFailure name="keep_listening">
-      <ForceSuccess name="heard_or_not">
+      <Fallback name="heard_or_not">
         <Sequence name="hear_one">
           <HearCommand name="hear"/>
           <ForceSuccess name="even_if_not_understood">
@@ -58,7 +59,10 @@
             <Say name="say_busy" prompt="busy"/>
           </Fallback>
         </Sequence>
-      </ForceSuccess>
+        <Inverter name="unless_speech_failed">
+          <FailureIs name="speech_failed" reason="speech_failed"/>
+        </Inverter>
+      </Fallback>
     </KeepRunningUntilFailure>
   </BehaviorTree>
 
@@ -102,7 +106,9 @@
   </BehaviorTree>
 
   <!-- Say the prompt for the interaction's failure: a stop by voice (hold the base, "Stopping."),
-       one branch per reason the paper names, then whatever else went wrong. -->
+       one branch per reason the paper names, then whatever else went wrong. When a prompt
+       could not be said (speech_failed, logged by the Say; an apology's own too), hold the
+       base still and say nothing more. -->
   <BehaviorTree ID="Apologise">
     <Fallback name="prompt_for_failure">
       <Sequence name="stopped_by_voice">
@@ -115,6 +121,10 @@
       <SubTree ID="SayIfFailure" name="not_understood" reason="not_understood"/>
       <SubTree ID="SayIfFailure" name="no_such_object" reason="no_such_object"/>
       <SubTree ID="SayIfFailure" name="unreachable" reason="unreachable"/>
+      <Sequence name="speech_failed">
+        <FailureIs name="is_speech_failed" reason="speech_failed"/>
+        <Stop name="hold_still"/>
+      </Sequence>
       <SayFailure name="other_failure"/>
     </Fallback>
   </BehaviorTree>
@@ -254,6 +264,8 @@
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
       <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
+      <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
+      <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
     </Action>
     <Action ID="SayDeviceFault">
       <input_port name="prompt" type="std::string" default="device_fault">prompt catalogue key with a {device} placeholder</input_port>
@@ -261,6 +273,8 @@
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
       <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
+      <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
+      <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
       <input_port name="health" default="{/robot/health}">device -&gt; usable (dict of bool)</input_port>
     </Action>
     <Action ID="SayFailure">
@@ -268,6 +282,8 @@
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
       <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
+      <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
+      <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
       <input_port name="failure" default="{/interaction/failure}">prompt key of the failure (str)</input_port>
     </Action>
     <Action ID="SayHazard">
@@ -276,6 +292,8 @@
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
       <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
+      <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
+      <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
       <input_port name="hazards" default="{/base/hazards}">active hazards, e.g. ['cliff:left'] (list)</input_port>
       <input_port name="tripped" default="{/base/tripped}">hazard edges since the last tick (list)</input_port>
     </Action>

@@ -199,6 +199,8 @@
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
       <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
+      <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
+      <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
     </Action>
     <Action ID="SayDeviceFault">
       <input_port name="prompt" type="std::string" default="device_fault">prompt catalogue key with a {device} placeholder</input_port>
@@ -206,6 +208,8 @@
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
       <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
+      <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
+      <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
       <input_port name="health" default="{/robot/health}">device -&gt; usable (dict of bool)</input_port>
     </Action>
     <Action ID="SayFailure">
@@ -213,6 +217,8 @@
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
       <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
+      <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
+      <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
       <input_port name="failure" default="{/interaction/failure}">prompt key of the failure (str)</input_port>
     </Action>
     <Action ID="SayHazard">
@@ -221,6 +227,8 @@
       <input_port name="fields" default="{/interaction/failure_fields}">placeholder values from the failure (dict)</input_port>
       <output_port name="prompts" default="{/interaction/prompts}">prompts spoken in this interaction (list of str)</output_port>
       <output_port name="prompt_keys" default="{/interaction/prompt_keys}">their catalogue keys (list of str)</output_port>
+      <output_port name="reason" default="{/interaction/failure}">prompt key explaining a failure (str)</output_port>
+      <output_port name="reason_fields" default="{/interaction/failure_fields}">the prompt's placeholders (dict)</output_port>
       <input_port name="hazards" default="{/base/hazards}">active hazards, e.g. ['cliff:left'] (list)</input_port>
       <input_port name="tripped" default="{/base/tripped}">hazard edges since the last tick (list)</input_port>
     </Action>

@@ -18,6 +18,11 @@ FAILURE_FIELDS_KEY = "/interaction/failure_fields"
 PROMPTS_KEY = "/interaction/prompts"
 PROMPT_KEYS_KEY = "/interaction/prompt_keys"
 
+#: The failure when a prompt could not be said (speech synthesis or playing failed): not a
+#: prompt key, since nothing more can be said; the tree holds the base still and ends the
+#: interaction without another word.
+SPEECH_FAILED = "speech_failed"
+
 #: What was heard while the robot acted (HearCommand and its parse); a stop heard in one
 #: interaction must not stop the next.
 INTERJECTION_KEYS = (

@@ -15,6 +15,7 @@ from vgpn_bt.behaviours.interaction import (
     FAILURE_KEY,
     PROMPT_KEYS_KEY,
     PROMPTS_KEY,
+    SPEECH_FAILED,
     failure_ports,
     write_failure,
 )
@@ -146,7 +147,8 @@ class HearCommand(WorkerLeaf):
 
 
 class Say(WorkerLeaf):
-    """Speaks a prompt from the catalogue (``{object}`` filled from the instruction)."""
+    """Speaks a prompt from the catalogue (``{object}`` filled from the instruction); FAILURE
+    (reason ``speech_failed``, and a log line saying what failed) when it cannot be said."""
 
     SERVICES = ("executor", "speaker", "prompts")
     PORTS = (
@@ -154,6 +156,7 @@ class Say(WorkerLeaf):
         InputPort("fields", FAILURE_FIELDS_KEY, "placeholder values from the failure (dict)"),
         OutputPort("prompts", PROMPTS_KEY, "prompts spoken in this interaction (list of str)"),
         OutputPort("prompt_keys", PROMPT_KEYS_KEY, "their catalogue keys (list of str)"),
+        *failure_ports(),
     )
     PARAMS = (Param("prompt", str, "prompt catalogue key, e.g. cant_see_you"),)
 
@@ -196,6 +199,10 @@ class Say(WorkerLeaf):
 
     def finish(self, result: Any) -> py_trees.common.Status:
         return Status.SUCCESS
+
+    def failed(self, error: BaseException) -> py_trees.common.Status:
+        write_failure(self, SPEECH_FAILED, {"prompt": self.prompt_key()})
+        return super().failed(error)
 
 
 class SayFailure(Say):

@@ -8,6 +8,8 @@ once (or a log line when speech itself failed), and the runtime back to waiting 
 word, where a next command works.
 """
 
+import logging
+import shutil
 import time
 
 import py_trees
@@ -66,6 +68,17 @@ def drive(runtime, world, utterance: str) -> None:
                and world.kobuki.moving, max_ticks=400, what=f"moving for {utterance!r}")
 
 
+def next_command_works(runtime, world, utterance: str = "go forward 1 meter") -> None:
+    """After a fault: the next command is carried out and the robot waits again."""
+    faulted_goal = runtime.navigation.result.goal_id
+    runtime.speech.say(utterance)
+    tick_until(runtime, lambda: runtime.navigation.result.goal_id > faulted_goal
+               and runtime.navigation.result.reason == "arrived", max_ticks=400, what="arrived")
+    tick_until(runtime, lambda: waiting_for_wake_word(runtime), max_ticks=100,
+               what="waiting for the wake word again")
+    assert world.kobuki.commanded == (0, 0)
+
+
 def unplug(world, runtime) -> None:
     """The cable pulled for 2 s (the fake's pty closed, then a fresh one behind the same path);
     the base drives on blind meanwhile, as the Kobuki does."""
@@ -114,11 +127,73 @@ def test_the_base_lost_mid_goal_stops_it_says_so_once_and_recovers(
     assert spoken(runtime) == [BASE_FAULT]  # the right prompt, once
     assert waiting_for_wake_word(runtime)
     assert runtime.services.mode.state == "ready"
-    # a next command works
-    faulted_goal = runtime.navigation.result.goal_id
-    drive(runtime, world, "go forward 1 meter")
-    tick_until(runtime, lambda: runtime.navigation.result.goal_id > faulted_goal
-               and runtime.navigation.result.reason == "arrived", max_ticks=400, what="arrived")
+    next_command_works(runtime, world)
+
+
+def break_speech(runtime) -> None:
+    """Speech synthesis fails from now on: espeak-ng cannot write where the prompts go (a file
+    stands where the speaker's folder was; the prompts cached there are gone too)."""
+    folder = runtime.services.speaker.cache_dir
+    shutil.rmtree(folder)
+    folder.write_bytes(b"")
+
+
+def mend_speech(runtime) -> None:
+    folder = runtime.services.speaker.cache_dir
+    folder.unlink()
+    folder.mkdir()
+
+
+def speech_failures(caplog) -> list[str]:
+    """The log lines of leaves that failed on an error (a prompt that could not be said)."""
+    return [record.getMessage() for record in caplog.records
+            if record.name == "vgpn_bt.behaviours.workers" and record.levelno >= logging.WARNING]
+
+
+@pytest.mark.timeout(180)
+def test_speech_failing_while_the_robot_moves_stops_it_logs_why_and_waits(sim_runtime_for,
+                                                                          caplog):
+    world, runtime = sim_runtime_for(SCENARIOS / "move_forward.yaml")
+    drive(runtime, world, "go forward 2 meters")
+    start = Pose2D(*world.true_pose())
+    break_speech(runtime)
+    runtime.speech.say("turn left")  # answered "I am busy", which cannot be said
+    tick_until(runtime, lambda: speech_failures(caplog), max_ticks=100, what="speech failed")
+    tick_until(runtime, lambda: world.kobuki.commanded == (0, 0), max_ticks=40, what="zero")
+    assert stands_still(world)
+    assert Pose2D(*world.true_pose()).distance_to(start) < 1.5  # stopped, not carried on
+    assert runtime.navigation.result.status == "canceled"
     tick_until(runtime, lambda: waiting_for_wake_word(runtime), max_ticks=100,
-               what="waiting for the wake word again")
+               what="waiting for the wake word")
+    tick_for(runtime, 20)
+    assert waiting_for_wake_word(runtime)
+    assert runtime.services.mode.state == "ready"
     assert world.kobuki.commanded == (0, 0)
+    assert spoken(runtime) == []
+    failures = speech_failures(caplog)
+    assert len(failures) == 1, failures  # one line says what failed; nothing else is tried
+    assert "say_busy: NotADirectoryError" in failures[0]
+    mend_speech(runtime)
+    next_command_works(runtime, world)
+
+
+@pytest.mark.timeout(180)
+def test_speech_failing_on_arrival_logs_why_and_waits(sim_runtime_for, caplog):
+    world, runtime = sim_runtime_for(SCENARIOS / "scene1_door.yaml")
+    drive(runtime, world, "go to that door")
+    break_speech(runtime)
+    tick_until(runtime, lambda: speech_failures(caplog), max_ticks=600, what="speech failed")
+    assert runtime.navigation.result.reason == "arrived"
+    tick_until(runtime, lambda: waiting_for_wake_word(runtime), max_ticks=100,
+               what="waiting for the wake word")
+    tick_for(runtime, 20)
+    assert waiting_for_wake_word(runtime)
+    assert runtime.services.mode.state == "ready"
+    assert world.kobuki.commanded == (0, 0)
+    assert stands_still(world)
+    assert spoken(runtime) == []
+    failures = speech_failures(caplog)
+    assert len(failures) == 1, failures  # not an apology for "not understood" on top
+    assert "say_arrived: NotADirectoryError" in failures[0]
+    mend_speech(runtime)
+    next_command_works(runtime, world, "turn left")  # the door is in front
