@@ -54,7 +54,9 @@ class CaptureFrame(WorkerLeaf):
         return Status.SUCCESS
 
     def failed(self, error: BaseException) -> py_trees.common.Status:
-        write_failure(self, "no_frame")
+        # No frame (unplugged, timed out) is the camera not working: "Sorry, my camera is not
+        # working." rather than the catalogue's fallback "Sorry, something went wrong."
+        write_failure(self, "device_fault", {"device": "camera"})
         return super().failed(error)
 
 

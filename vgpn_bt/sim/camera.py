@@ -15,6 +15,7 @@ from collections.abc import Callable
 
 import numpy as np
 
+from drivers.xtion.camera import CameraDisconnected
 from drivers.xtion.frame import Intrinsics, RgbdFrame
 from vgpn_bt.perception.keypoints import Keypoint, Person
 from vgpn_bt.sim.person import SimPerson
@@ -65,6 +66,7 @@ class SimCamera:
         self._lock = threading.Lock()
         self._frames = 0
         self._last: tuple[RgbdFrame, np.ndarray] | None = None
+        self._unplugged_until: float | None = None
 
     def T_map_camera(self) -> np.ndarray:
         """Where the optical frame is now, from the base's true pose."""
@@ -83,8 +85,16 @@ class SimCamera:
 
         Returns:
             The frame (frame_index counts from 1, timestamps from the clock).
+
+        Raises:
+            CameraDisconnected: while unplugged (:meth:`disconnect`), as the Xtion's driver
+                does when the device went away and could not be reopened.
         """
         with self._lock:
+            if self._unplugged_until is not None:
+                if self._clock() < self._unplugged_until:
+                    raise CameraDisconnected("the simulated camera is unplugged")
+                self._unplugged_until = None
             pose = self.T_map_camera()
             self._frames += 1
             frame = self.renderer.render(
@@ -95,6 +105,12 @@ class SimCamera:
             )
             self._last = (frame, pose)
         return frame
+
+    def disconnect(self, downtime_s: float = 0.5) -> None:
+        """Unplug: every grab fails for ``downtime_s`` (on the camera's clock), then the
+        camera is back."""
+        with self._lock:
+            self._unplugged_until = self._clock() + downtime_s
 
     @property
     def last_frame(self) -> RgbdFrame | None:

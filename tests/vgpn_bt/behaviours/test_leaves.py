@@ -189,7 +189,8 @@ def test_capture_frame_failure_names_it(leaf_tree):
     harness.tick(2)
     assert harness.status("capture") == S.FAILURE
     assert "no frame within 0.2 s" in harness.node("capture").feedback_message
-    assert harness.value("/interaction/failure") == "no_frame"
+    assert harness.value("/interaction/failure") == "device_fault"
+    assert harness.value("/interaction/failure_fields") == {"device": "camera"}
 
 
 def test_decide_target_floor_point_source_ignores_the_words(leaf_tree, scene2):

@@ -21,6 +21,7 @@ from .conftest import ROOT
 
 SCENARIOS = ROOT / "vgpn_bt" / "sim" / "data" / "scenarios"
 BASE_FAULT = "Sorry, my base is not working. I have stopped."
+CAMERA_FAULT = "Sorry, my camera is not working. I have stopped."
 S = py_trees.common.Status
 
 
@@ -197,3 +198,27 @@ def test_speech_failing_on_arrival_logs_why_and_waits(sim_runtime_for, caplog):
     assert "say_arrived: NotADirectoryError" in failures[0]
     mend_speech(runtime)
     next_command_works(runtime, world, "turn left")  # the door is in front
+
+
+@pytest.mark.timeout(180)
+def test_the_camera_unplugged_when_pointing_says_so_and_waits_until_it_is_back(sim_runtime_for):
+    world, runtime = sim_runtime_for(SCENARIOS / "scene2_chair.yaml")
+    start = world.true_pose()
+    (turn,) = world.scenario.turns
+    world.begin_turn(turn)  # the person points at chair 2
+    runtime.speech.say("go to that chair")
+    world.camera.disconnect(downtime_s=3.0)  # gone by the time the robot looks for the pointing
+    tick_until(runtime, lambda: CAMERA_FAULT in spoken(runtime), max_ticks=200,
+               what="the camera fault explained")
+    tick_until(runtime, lambda: waiting_for_wake_word(runtime), max_ticks=100,
+               what="waiting for the wake word")
+    tick_for(runtime, 20)
+    assert spoken(runtime) == [CAMERA_FAULT]  # the right prompt, once
+    assert waiting_for_wake_word(runtime)
+    assert world.kobuki.commanded == (0, 0)
+    assert world.true_pose() == start  # the base never moved
+    time.sleep(3.0)  # the camera is back
+    runtime.speech.say("go to that chair")
+    tick_until(runtime, lambda: "I have arrived." in spoken(runtime), max_ticks=800,
+               what="arrived at the chair")
+    assert py_trees.blackboard.Blackboard.storage["/target/target"].object_id == "chair_2"
