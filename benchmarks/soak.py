@@ -80,14 +80,17 @@ def process_resources() -> dict[str, float]:
 
 
 class TracebackCounter(logging.Handler):
-    """Counts log records that carry a traceback."""
+    """Counts log records that carry a traceback, and the simulator's turns that timed out."""
 
     def __init__(self) -> None:
         super().__init__(level=logging.DEBUG)
         self.count = 0
         self.first: str | None = None
+        self.timed_out = 0
 
     def emit(self, record: logging.LogRecord) -> None:
+        if record.name == simulation.__name__ and "timed out" in record.getMessage():
+            self.timed_out += 1
         # A child's traceback arrives as text in an ERROR record (drivers.child_process).
         forwarded = record.levelno >= logging.ERROR and "Traceback" in record.getMessage()
         if record.exc_info or forwarded:
@@ -178,7 +181,7 @@ def flat(samples: list[dict[str, float]], key: str) -> dict[str, float]:
             "change_pct": round(100.0 * (after - before) / before, 1) if before else 0.0}
 
 
-def run(interactions: int, *, audio: bool, seed: int) -> dict:
+def run(interactions: int, *, audio: bool, seed: int, out_dir: Path | None = None) -> dict:
     rng = random.Random(seed)
     tracebacks = TracebackCounter()
     logging.getLogger().addHandler(tracebacks)
@@ -200,7 +203,8 @@ def run(interactions: int, *, audio: bool, seed: int) -> dict:
     try:
         with tempfile.TemporaryDirectory() as directory:
             result = simulation.run_scenario(soak_scenario(interactions, Path(directory)),
-                                             text=not audio, estimator="oracle")
+                                             text=not audio, estimator="oracle",
+                                             out_dir=out_dir)
     finally:
         SimWorld.from_scenario = original
         for injector in injectors:
@@ -222,6 +226,7 @@ def run(interactions: int, *, audio: bool, seed: int) -> dict:
         "stop_ms_max": {kind: max((f["stop_ms"] for f in faults
                                    if f["kind"] == kind and f["stop_ms"] is not None),
                                   default=None) for kind in FAULTS},
+        "turns_timed_out": tracebacks.timed_out,
         "tracebacks": tracebacks.count,
         "first_traceback": tracebacks.first,
         "escaped_exceptions": escaped,
@@ -237,10 +242,13 @@ def main() -> int:
     parser.add_argument("--interactions", type=int, default=500)
     parser.add_argument("--audio", action="store_true", help="the user's voice (slower)")
     parser.add_argument("--seed", type=int, default=1)
+    parser.add_argument("--out", type=Path, help="vgpn sim's output folder (log, ticks, plots)")
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     logging.basicConfig(level=logging.WARNING, format="%(levelname)s %(name)s: %(message)s")
-    report = run(args.interactions, audio=args.audio, seed=args.seed)
+    # A turn the robot never answers is a finding, not a reason to wait two minutes.
+    simulation.TURN_TIMEOUT_S = 30.0
+    report = run(args.interactions, audio=args.audio, seed=args.seed, out_dir=args.out)
     if args.json:
         print(json.dumps(report))
     else:

@@ -68,6 +68,10 @@ PERIOD_S = 0.020
 CLIFF_FLOOR_ADC, CLIFF_DROP_ADC = 2400, 50
 
 CollisionCallback = Callable[[float, float, float], int]
+#: A collision callback's return for a contact that no bumper covers (the base backing into
+#: something): the base stops there and no bit is set, as on the Kobuki, whose bumper spans only
+#: its front half.
+UNSENSED_CONTACT = 0x08
 
 
 @dataclass
@@ -87,8 +91,9 @@ class FakeKobuki:
 
     Args:
         pose: the true starting pose (x m, y m, theta rad) in the world frame.
-        collision: called each step with the candidate pose; a non-zero return is the bumper
-            bit field (bit0 right, bit1 centre, bit2 left) and the base does not move there.
+        collision: called each step with the candidate pose; a non-zero return means the base
+            does not move there: the bumper bit field (bit0 right, bit1 centre, bit2 left), or
+            :data:`UNSENSED_CONTACT` for a contact no bumper covers.
         firmware_version: (major, minor, patch) reported for id 11.
         hardware_version: (major, minor, patch) reported for id 10.
         udid: the three uint32 of id 19.
@@ -408,10 +413,11 @@ class FakeKobuki:
     def _step(self, dt: float) -> None:
         """Advance the true pose by ``dt`` seconds of the commanded arc.
 
-        If the collision callback reports a bump for the end pose, the base moves only up to the
-        contact (found by bisection, to ~0.1 mm). Like the real spring bumper, it stays pressed
-        while the base rests against the obstacle (standing still keeps the contact) and is
-        released once a motion no longer pushes into it (reversing or turning away).
+        If the collision callback reports a contact for the end pose, the base moves only up to
+        it (found by bisection, to ~0.1 mm). Like the real spring bumper, a pressed one stays
+        pressed while the base rests against the obstacle (standing still keeps the contact) and
+        is released once a motion no longer pushes into it (reversing or turning away); a contact
+        behind presses nothing, the wheels just stop.
         """
         self._timestamp_ms = (self._timestamp_ms + round(dt * 1000.0)) & 0xFFFF
         wheel_linear, wheel_angular = arc_to_velocity(self._speed, self._radius)
@@ -419,10 +425,11 @@ class FakeKobuki:
             wheel_linear = wheel_angular = 0.0  # a dropped wheel has no traction
         # Slip: the wheels (and encoders) turn as commanded, the ground moves less.
         linear, angular = wheel_linear * (1.0 - self.slip), wheel_angular * (1.0 - self.slip)
-        moved, bumped = dt, (0 if linear or angular else self._contact)
+        moved, bumped, blocked = dt, (0 if linear or angular else self._contact), False
         if self.collision is not None and (linear or angular):
-            bumped = self.collision(*self._arc(linear, angular, dt)) & 0x07
-            if bumped:
+            contact = self.collision(*self._arc(linear, angular, dt))
+            bumped, blocked = contact & 0x07, bool(contact)
+            if blocked:
                 free, blocked = 0.0, dt
                 for _ in range(8):
                     middle = (free + blocked) / 2.0
@@ -436,7 +443,7 @@ class FakeKobuki:
         self._x, self._y, _ = self._arc(linear, angular, moved)
         self._theta += angular * moved
         self._heading_travelled += angular * moved
-        if bumped:
+        if blocked:
             linear = angular = 0.0
         self._linear, self._angular = linear, angular
         left, right = wheel_speeds(wheel_linear, wheel_angular)

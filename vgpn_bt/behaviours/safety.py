@@ -97,14 +97,16 @@ class RobotStateToBlackboard(Leaf):
                 self._active.discard(hazard)
         self.write("hazards", sorted(self._active))
         self.write("tripped", tripped)
-        if tripped or self._active:
-            trigger_mode(self.mode, "estop")
         health = {device: bool(check()) for device, check in self.health.items()}
         self.write("health", health)
         if not all(health.values()):
             trigger_mode(self.mode, "fail")
         elif self.mode is not None and self.mode.state == "fault":
             trigger_mode(self.mode, "recover")
+        # After the health: a device that recovers while a hazard is still active leaves the
+        # robot in estop, never "ready" for a tick (estop does not apply in fault: it waits).
+        if tripped or self._active:
+            trigger_mode(self.mode, "estop")
         connection = getattr(self.base, "connection", None)
         self.write("connection", str(getattr(connection, "state", "none")))
         if self.localization is not None:

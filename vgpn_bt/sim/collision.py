@@ -15,6 +15,7 @@ from collections.abc import Sequence
 import cv2
 import numpy as np
 
+from drivers.kobuki.fake_firmware import UNSENSED_CONTACT
 from vgpn_bt.world.occupancy import OccupancyMap
 
 KOBUKI_RADIUS_M = 0.18
@@ -102,12 +103,15 @@ class FootprintCollision:
     def bumper_bits(self, x: float, y: float, theta: float) -> int:
         """Which bumper the contact at this pose presses (by the direction of the obstacle).
 
-        Contacts behind the base are reported on the nearer side bumper (straight behind: the
-        centre one) so that the simulated base never drives through a wall backwards.
+        The Kobuki's bumper spans its front half: a contact behind presses nothing and is
+        reported as ``UNSENSED_CONTACT`` (the base stops there all the same, so it never drives
+        through a wall backwards).
         """
         direction = self._contact_direction(x, y)
         relative = math.atan2(math.sin(direction - theta), math.cos(direction - theta))
-        if abs(relative) <= _CENTRE_HALF_ANGLE or abs(relative) >= math.pi - _CENTRE_HALF_ANGLE:
+        if abs(relative) > math.pi / 2:
+            return UNSENSED_CONTACT
+        if abs(relative) <= _CENTRE_HALF_ANGLE:
             return BUMPER_CENTRE
         return BUMPER_LEFT if relative > 0 else BUMPER_RIGHT
 

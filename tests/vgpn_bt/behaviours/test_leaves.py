@@ -348,6 +348,25 @@ def test_wait_until_clear_releases_the_estop(leaf_tree):
     assert harness.mode == "ready"
 
 
+def test_a_device_recovering_during_an_estop_leaves_the_robot_in_estop(leaf_tree):
+    # A bumper held pressed, then the base's link drops and comes back: the fault clears, the
+    # hazard has not, and the robot must not be "ready" for a single tick in between.
+    health = {"base": True}
+    harness = leaf_tree('<Sequence name="s"><RobotStateToBlackboard name="state"/>'
+                        '<IsSafe name="safe"/></Sequence>',
+                        health={"base": lambda: health["base"]})
+    harness.base.emit(BumperEvent(bumper="right", pressed=True, stamp=0.0))
+    harness.tick()
+    assert harness.mode == "estop"
+    health["base"] = False
+    harness.tick()
+    assert harness.mode == "fault"
+    health["base"] = True
+    harness.tick()
+    assert harness.mode == "estop" and harness.status("safe") == S.FAILURE
+    assert harness.value("/base/hazards") == ["bumper:right"]
+
+
 def test_device_healthy(leaf_tree):
     health = {"camera": True}
     harness = leaf_tree('<Sequence name="s"><RobotStateToBlackboard name="state"/>'

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import math
+import time
 
 import numpy as np
 import pytest
 
+from drivers.kobuki.driver import KobukiDriver
+from drivers.kobuki.fake_firmware import UNSENSED_CONTACT, FakeKobuki
 from vgpn_bt.sim.collision import (
     BUMPER_CENTRE,
     BUMPER_LEFT,
@@ -42,7 +45,27 @@ def test_driving_into_walls_presses_the_bumper_on_the_contact_side():
     collision = FootprintCollision(room())
     assert collision(2.0, 0.05 + 0.17, 0.0) == BUMPER_RIGHT
     collision = FootprintCollision(room())
-    assert collision(2.0, 0.05 + 0.17, math.pi / 2) == BUMPER_CENTRE  # reversing into it
+    assert collision(2.0, 0.05 + 0.17, math.pi / 2) == UNSENSED_CONTACT  # reversing into it
+    collision = FootprintCollision(room())
+    assert collision(2.0, 0.05 + 0.17, 2.5) == UNSENSED_CONTACT  # behind, to one side
+
+
+def test_a_base_backing_into_a_wall_stops_without_a_bumper():
+    # The Kobuki's bumper spans its front half: backing into a wall presses nothing; the wheels
+    # stop (and the motion times out), the robot is not left pinned in an emergency stop.
+    with FakeKobuki(pose=(2.0, 0.30, math.pi / 2), collision=FootprintCollision(room())) as fake,\
+            KobukiDriver(fake.port, stale_after_s=2.0) as driver:
+        driver.wait_until_streaming(timeout=5.0)
+        y = fake.true_pose[1]
+        for _ in range(100):  # 5 s of "back up at 0.1 m/s", renewed at 20 Hz
+            driver.set_velocity(-0.1, 0.0)
+            time.sleep(0.05)
+            if fake.true_pose[1] == y and y < 0.25:
+                break  # stopped moving
+            y = fake.true_pose[1]
+        state = driver.snapshot()
+    assert 0.05 + 0.17 < fake.true_pose[1] < 0.05 + 0.19  # stopped at the wall
+    assert state.basic_sensor.bumper == 0
 
 
 def test_a_base_touching_a_wall_may_turn_and_back_away_but_not_push_on():
