@@ -27,6 +27,7 @@ import socket
 import subprocess
 import sys
 import threading
+import time
 from collections.abc import Callable
 from dataclasses import dataclass
 from multiprocessing.connection import Connection
@@ -67,15 +68,19 @@ class RemoteError(RuntimeError):
     """An exception in the child whose class the host does not rebuild."""
 
 
-def encode_error(error: BaseException) -> tuple[str, str]:
-    """(``module:QualName``, message): exceptions with custom constructors do not unpickle."""
+def encode_error(error: BaseException) -> tuple[str, str, dict]:
+    """(``module:QualName``, message, picklable attributes): exceptions with custom constructors
+    do not unpickle, so the class is named and rebuilt instead."""
     kind = type(error)
-    return f"{kind.__module__}:{kind.__qualname__}", str(error)
+    fields = {key: value for key, value in vars(error).items()
+              if isinstance(value, str | int | float | bool | tuple | type(None))}
+    return f"{kind.__module__}:{kind.__qualname__}", str(error), fields
 
 
-def decode_error(encoded: tuple[str, str]) -> Exception:
-    """The exception :func:`encode_error` described, of its own class when it is an Exception."""
-    path, message = encoded
+def decode_error(encoded: tuple[str, str, dict]) -> Exception:
+    """The exception :func:`encode_error` described, of its own class (with its attributes)
+    when that is an Exception, else a :class:`RemoteError`."""
+    path, message, fields = encoded
     module_name, _, qualname = path.partition(":")
     try:
         kind: Any = importlib.import_module(module_name)
@@ -87,6 +92,7 @@ def decode_error(encoded: tuple[str, str]) -> Exception:
         return RemoteError(f"{path}: {message}")
     error = kind.__new__(kind)
     Exception.__init__(error, message)  # the message as raised; no custom __init__ re-run
+    vars(error).update(fields)
     return error
 
 
@@ -96,20 +102,29 @@ class ChildProcess:
     Args:
         module: the child's module (its ``main()`` calls :func:`serve`).
         options: sent to the child's ``build`` (picklable).
-        on_event: called with each event the child emits (on the host's event thread).
         name: for thread names and messages.
+        on_event: called with each event the child emits (on the host's event thread).
+        on_exit: called (on the event thread) when the child's end closes without
+            :meth:`stop` having been asked: the child died.
+        request_timeout_s: how long :meth:`request` waits for an answer unless told otherwise.
     """
 
     def __init__(self, module: str, options: dict, *, name: str,
-                 on_event: Callable[[Any], None] | None = None) -> None:
+                 on_event: Callable[[Any], None] | None = None,
+                 on_exit: Callable[[], None] | None = None,
+                 request_timeout_s: float = REQUEST_TIMEOUT_S) -> None:
         self.module = module
         self.name = name
+        self.request_timeout_s = request_timeout_s
         self._options = options
         self._on_event = on_event
+        self._on_exit = on_exit
         self._process: subprocess.Popen | None = None
         self._requests: Connection | None = None
         self._events: Connection | None = None
         self._lock = threading.Lock()
+        self._sequence = 0
+        self._stopping = False
         self._event_thread: threading.Thread | None = None
 
     @property
@@ -121,12 +136,16 @@ class ChildProcess:
         return None if self._process is None else self._process.pid
 
     def start(self) -> Any:
-        """Start the child; returns what its ``build`` reported as ready.
+        """Start the child (a dead one's remains are cleared first); returns what its
+        ``build`` reported as ready.
 
         Raises:
             the child's exception if ``build`` failed (rebuilt in this process), or
-            ChildGone: it did not come up within START_TIMEOUT_S.
+            ChildGone: it exited or did not come up within START_TIMEOUT_S.
         """
+        if self._process is not None:
+            self.stop()
+        self._stopping = False
         requests_ours, requests_theirs = socket.socketpair()
         events_ours, events_theirs = socket.socketpair()
         fds = (requests_theirs.fileno(), events_theirs.fileno())
@@ -140,25 +159,30 @@ class ChildProcess:
         self._requests = Connection(requests_ours.detach())
         self._events = Connection(events_ours.detach())
         self._event_thread = threading.Thread(target=self._dispatch_events, daemon=True,
-                                              name=f"{self.name}-events")
+                                              args=(self._events,), name=f"{self.name}-events")
         self._event_thread.start()
-        self._requests.send(self._options)
-        if not self._requests.poll(START_TIMEOUT_S):
-            self.stop()
-            raise ChildGone(f"{self.name} did not start in {START_TIMEOUT_S:.0f} s")
         try:
+            self._requests.send(self._options)
+            if not self._requests.poll(START_TIMEOUT_S):
+                raise ChildGone(f"{self.name} did not start in {START_TIMEOUT_S:.0f} s")
             status, value = self._requests.recv()
         except (EOFError, OSError):
             self.stop()
             raise ChildGone(f"{self.name} exited while starting") from None
+        except ChildGone:
+            self.stop()
+            raise
         if status != "ready":
             self.stop()
             raise decode_error(value)
         return value
 
     def request(self, kind: str, name: str, args: tuple = (), kwargs: dict | None = None,
-                *, timeout_s: float = REQUEST_TIMEOUT_S) -> Any:
+                *, timeout_s: float | None = None) -> Any:
         """Ask the child; its answer, or its exception raised here.
+
+        Each request is numbered: the late answer of one that timed out is dropped, never
+        taken for the answer of the next.
 
         Raises:
             ChildGone: the child is not running or did not answer within ``timeout_s``.
@@ -167,11 +191,18 @@ class ChildProcess:
             conn = self._requests
             if conn is None:
                 raise ChildGone(f"{self.name} is not running")
+            self._sequence += 1
+            timeout_s = self.request_timeout_s if timeout_s is None else timeout_s
+            deadline = time.monotonic() + timeout_s
             try:
-                conn.send((kind, name, args, kwargs or {}))
-                if not conn.poll(timeout_s):
-                    raise ChildGone(f"{self.name} did not answer {name!r} in {timeout_s:.1f} s")
-                status, value = conn.recv()
+                conn.send((self._sequence, kind, name, args, kwargs or {}))
+                while True:
+                    if not conn.poll(max(0.0, deadline - time.monotonic())):
+                        raise ChildGone(f"{self.name} did not answer {name!r} in "
+                                        f"{timeout_s:.1f} s")
+                    sequence, status, value = conn.recv()
+                    if sequence == self._sequence:
+                        break
             except (EOFError, OSError) as error:
                 raise ChildGone(f"{self.name} went away: {error}") from None
         if status == "error":
@@ -179,13 +210,17 @@ class ChildProcess:
         return value
 
     def stop(self, *, timeout_s: float = 3.0) -> None:
-        """Ask the child to stop, wait for it (kill it if it does not), close the sockets."""
+        """Ask the child to stop, wait for it (kill it if it does not), close the sockets.
+
+        Safe from the event thread (an ``on_event`` or ``on_exit`` callback) too.
+        """
+        self._stopping = True
         process, self._process = self._process, None
         with self._lock:
             requests, self._requests = self._requests, None
             if requests is not None:
                 with contextlib.suppress(OSError, EOFError):
-                    requests.send(("stop", "", (), {}))
+                    requests.send((0, "stop", "", (), {}))
                     if requests.poll(timeout_s):
                         requests.recv()
                 requests.close()
@@ -196,20 +231,19 @@ class ChildProcess:
                 log.warning("%s did not stop in %.1f s: killed", self.name, timeout_s)
                 process.kill()
                 process.wait(timeout=1.0)
-        if self._event_thread is not None:
-            self._event_thread.join(timeout=timeout_s)
-            self._event_thread = None
-        if self._events is not None:
-            self._events.close()
-            self._events = None
+        thread, self._event_thread = self._event_thread, None
+        if thread is not None and thread is not threading.current_thread():
+            thread.join(timeout=timeout_s)
+        events, self._events = self._events, None
+        if events is not None:
+            events.close()
 
-    def _dispatch_events(self) -> None:
-        events = self._events
-        while events is not None:
+    def _dispatch_events(self, events: Connection) -> None:
+        while True:
             try:
                 event = events.recv()
             except (EOFError, OSError):
-                return  # the child is gone
+                break  # the child's end closed
             if isinstance(event, LogLine):
                 logging.getLogger(event.logger).log(event.level, "%s", event.message)
                 continue
@@ -219,6 +253,12 @@ class ChildProcess:
                 self._on_event(event)
             except Exception:
                 log.exception("%s: the event handler failed on %r", self.name, event)
+        if not self._stopping and events is self._events and self._on_exit is not None:
+            log.error("%s exited unexpectedly", self.name)
+            try:
+                self._on_exit()
+            except Exception:
+                log.exception("%s: the exit handler failed", self.name)
 
 
 Build = Callable[[dict, Callable[[Any], None]], tuple[Any, Any]]
@@ -248,6 +288,9 @@ def serve(build: Build, answer: Answer, close: Callable[[Any], None],
     root = logging.getLogger()
     root.addHandler(_ForwardLogs(outbox.put))
     root.setLevel(logging.INFO)
+    threading.excepthook = lambda hook: root.error(
+        "thread %s died", hook.thread.name if hook.thread else "?",
+        exc_info=(hook.exc_type, hook.exc_value, hook.exc_traceback))
     try:
         obj, ready = build(requests.recv(), outbox.put)
     except Exception as error:  # noqa: BLE001 - reported to the host, which raises it
@@ -257,22 +300,22 @@ def serve(build: Build, answer: Answer, close: Callable[[Any], None],
     try:
         while True:
             try:
-                kind, name, call_args, kwargs = requests.recv()
+                sequence, kind, name, call_args, kwargs = requests.recv()
             except (EOFError, OSError):
                 break  # the host is gone
             if kind == "stop":
                 break
             try:
-                reply = ("ok", answer(obj, kind, name, call_args, kwargs))
+                reply = (sequence, "ok", answer(obj, kind, name, call_args, kwargs))
             except Exception as error:  # noqa: BLE001 - the host re-raises it
-                reply = ("error", encode_error(error))
+                reply = (sequence, "error", encode_error(error))
             requests.send(reply)
     finally:
         close(obj)
         outbox.put(None)
         sender.join(timeout=2.0)
         with contextlib.suppress(OSError, EOFError):
-            requests.send(("stopped", None))
+            requests.send((0, "stopped", None))
     return 0
 
 

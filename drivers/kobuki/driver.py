@@ -450,6 +450,14 @@ class KobukiDriver:
     # ----------------------------------------------------------------- reader thread
 
     def _run(self) -> None:
+        try:
+            self._read_until_stopped()
+        except Exception as error:  # the thread that stops the base must not die silently
+            log.exception("the reader of %s failed", self.port)
+            self._fail(KobukiError(f"the driver of {self.port} failed: {error!r}"))
+            self._close()
+
+    def _read_until_stopped(self) -> None:
         backoff = self.reconnect_backoff_s[0]
         while not self._stop.is_set():
             port = self._serial
@@ -479,7 +487,7 @@ class KobukiDriver:
             self._check_timers(now)
             self._resend_zero_while_not_streaming()
             if self.connection.state == "faulted":
-                self._send(BaseControl(0, 0))
+                self._send_velocity((0.0, 0.0))
                 self._close()
                 break
 
@@ -573,10 +581,13 @@ class KobukiDriver:
 
     def _check_timers(self, now: float) -> None:
         state = self.connection.state
+        silent = now - self._last_frame
         if (
             state == "streaming"
-            and now - self._last_frame > self.stale_after_s
-            and not self._bytes_waiting()
+            and silent > self.stale_after_s
+            # Bytes waiting may be frames a starved reader has not read yet; but bytes that
+            # never make a frame (noise) must not put the verdict off for ever.
+            and (silent > 2.0 * self.stale_after_s or not self._bytes_waiting())
         ):
             with self._lock:
                 self._target = (0.0, 0.0)
@@ -584,6 +595,10 @@ class KobukiDriver:
             self.connection.lost(
                 reason=f"no good frame from {self.port} for {self.stale_after_s:.2f} s"
             )
+            # A set_velocity() between the zero and the change saw "streaming": zero again.
+            with self._lock:
+                self._target = (0.0, 0.0)
+                self._send_velocity((0.0, 0.0))
         elif (
             state == "identifying"
             and self._frames_since_open == 0

@@ -19,7 +19,9 @@ child process (:mod:`drivers.child_process`) that does nothing else, and speaks 
 
 from __future__ import annotations
 
+import logging
 import threading
+import time
 from typing import Any
 
 from drivers.child_process import ChildProcess, serve
@@ -27,15 +29,22 @@ from drivers.kobuki.driver import KobukiDriver
 from drivers.kobuki.events import ConnectionEvent, notify
 from drivers.kobuki.kinematics import velocity_to_arc
 
+log = logging.getLogger(__name__)
+
 #: KobukiDriver methods the host may call (each a request to the child).
 _CALLS = frozenset({
     "start", "stop", "wait_until_streaming", "set_velocity", "odometry", "reset_odometry",
     "snapshot", "frame_timing", "play_sound", "play_tone", "set_led", "set_digital_outputs",
     "set_power_rail", "set_controller_gain", "request_controller_gain",
 })  # fmt: skip
+#: How long a command or a state request may wait for the child: beyond it the caller hears
+#: ChildGone (the child's watchdog has stopped the base 0.6 s after the last command anyway).
+_CONTROL_TIMEOUT_S = 1.0
 _STOP_TIMEOUT_S = 5.0
 #: Beyond the caller's own timeout, how long a wait_until_streaming request may take to answer.
 _WAIT_MARGIN_S = 5.0
+#: (first, longest) wait between attempts to start a driver process that died.
+_RESTART_BACKOFF_S = (0.1, 2.0)
 
 
 class ConnectionMirror:
@@ -73,8 +82,10 @@ class KobukiDriverProcess:
         self.connection = ConnectionMirror()
         self._listeners: list = []
         self._listeners_lock = threading.Lock()
+        self._closing = threading.Event()
         self._child = ChildProcess(__name__, {"port": port, **options}, name="kobuki-driver",
-                                   on_event=self._on_event)
+                                   on_event=self._on_event, on_exit=self._on_child_exit,
+                                   request_timeout_s=_CONTROL_TIMEOUT_S)
 
     # ----------------------------------------------------------------- lifecycle
 
@@ -87,17 +98,21 @@ class KobukiDriverProcess:
             PortNotFound, PortPermissionDenied, PortOpenFailed: the port could not be opened
                 (the child's error, of its own class); ChildGone: the child did not start.
         """
+        self._closing.clear()
         if self._child.running:
-            self._call("start")
+            self._call("start", timeout_s=_STOP_TIMEOUT_S)
         else:
             self._child.start()
         return self
 
     def stop(self) -> None:
         """Send zero, close the port, stop the child (idempotent)."""
-        if self._child.running:
-            self._call("stop", timeout_s=_STOP_TIMEOUT_S)
-        self._child.stop()
+        self._closing.set()
+        try:
+            if self._child.running:
+                self._call("stop", timeout_s=_STOP_TIMEOUT_S)
+        finally:
+            self._child.stop()
 
     def __enter__(self) -> KobukiDriverProcess:
         return self.start()
@@ -140,6 +155,24 @@ class KobukiDriverProcess:
     def _call(self, name: str, *args: Any, timeout_s: float | None = None, **kwargs: Any) -> Any:
         options = {} if timeout_s is None else {"timeout_s": timeout_s}
         return self._child.request("call", name, args, kwargs, **options)
+
+    def _on_child_exit(self) -> None:
+        """The driver's process died (the event thread): the link is gone, say so, and start
+        another, which stops the base as soon as it has the port (zero while identifying)."""
+        event = ConnectionEvent(self.connection.state, "disconnected",
+                                "the driver's process exited", time.monotonic())
+        self._on_event(event)
+        threading.Thread(target=self._restart, name="kobuki-driver-restart", daemon=True).start()
+
+    def _restart(self) -> None:
+        backoff = _RESTART_BACKOFF_S[0]
+        while not self._closing.wait(backoff):
+            try:
+                self._child.start()
+                return
+            except Exception as error:  # noqa: BLE001 - keep trying until stopped
+                log.warning("restarting the Kobuki driver's process: %s", error)
+                backoff = min(2.0 * backoff, _RESTART_BACKOFF_S[1])
 
     def _on_event(self, event: object) -> None:
         if isinstance(event, ConnectionEvent):

@@ -600,9 +600,16 @@ class NavigationService:
             self._wake.set()
 
     def _finish(self, state: str, reason: str) -> None:
-        """End the current goal (lock held): stop the base, record, plot, notify."""
+        """End the current goal (lock held): stop the base, record, plot, notify.
+
+        A base that cannot be told (its driver gone) does not keep the goal running: the
+        failure is logged and the goal ends all the same.
+        """
         job = self._job
-        self.safety.set_velocity(0.0, 0.0)
+        try:
+            self.safety.set_velocity(0.0, 0.0)
+        except Exception:
+            log.exception("navigation could not command zero velocity")
         if job is None:
             return
         pose = self.pose()

@@ -58,7 +58,13 @@ def base_streaming(base: object, *, grace_s: float | None = None,
         state = base.connection.state
         if state == "streaming":
             return True
-        return state == "stale" and clock() - base.odometry().stamp < grace_s
+        if state != "stale":
+            return False
+        try:
+            last_frame = base.odometry().stamp
+        except Exception:  # noqa: BLE001 - a base that cannot even answer is not usable
+            return False
+        return clock() - last_frame < grace_s
 
     return usable
 

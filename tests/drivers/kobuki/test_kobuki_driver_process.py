@@ -1,7 +1,9 @@
 """The Kobuki driver in a process of its own: the same interface, and stops that do not wait for
 the host. Against the fake firmware in its own process, as in the simulator."""
 
+import os
 import random
+import signal
 import subprocess
 import sys
 import time
@@ -9,6 +11,7 @@ from pathlib import Path
 
 import pytest
 
+from drivers.child_process import ChildGone
 from drivers.kobuki.driver_process import KobukiDriverProcess
 from drivers.kobuki.errors import PortNotFound
 from drivers.kobuki.events import BumperEvent, ConnectionEvent
@@ -116,3 +119,31 @@ def test_a_host_that_dies_leaves_its_base_stopped(fake):
     finally:
         host.kill()
         host.wait(timeout=5.0)
+
+
+def test_a_driver_process_that_dies_is_replaced_and_the_base_stopped(driver, fake):
+    events = []
+    driver.add_listener(events.append)
+    driver.set_velocity(0.2, 0.0)
+    assert wait_for(lambda: fake.commanded == (200, 0))
+    first = driver.pid
+    os.kill(first, signal.SIGKILL)  # nothing of the child's shutdown runs
+    assert wait_for(lambda: any(isinstance(e, ConnectionEvent) and e.state == "disconnected"
+                                and "exited" in e.reason for e in events))
+    # Its successor opens the port and writes zero while it identifies the base.
+    assert wait_for(lambda: fake.commanded == (0, 0), timeout=10.0)
+    assert wait_for(lambda: driver.connection.state == "streaming", timeout=10.0)
+    assert driver.pid != first
+    before = fake.true_pose
+    time.sleep(0.3)
+    assert fake.true_pose == before
+
+
+def test_a_late_answer_is_never_taken_for_the_next_one(fake):
+    fake.pause_stream(60.0)  # the port opens, but the base never identifies
+    with KobukiDriverProcess(fake.port) as driver:
+        with pytest.raises(ChildGone):
+            driver._call("wait_until_streaming", 0.5, timeout_s=0.1)
+        time.sleep(0.8)  # the child's answer to it (a KobukiTimeout) arrives meanwhile
+        state = driver.snapshot()
+        assert state.connection == "identifying"

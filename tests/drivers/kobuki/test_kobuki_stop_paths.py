@@ -117,10 +117,24 @@ def test_a_hazard_writes_zero(moving, fake, hazard, bits):
 
 def test_the_port_is_checked_for_waiting_frames_before_the_link_is_called_stale(driver, fake):
     # A reader kept from running (here: held off the driver's lock, which it needs for every
-    # frame) while frames pile up in the pty has not lost the link. Asked to judge the link at a
-    # time far past the stale limit, the driver looks at the port first and finds them.
+    # frame) while frames pile up in the pty has not lost the link. Asked to judge the link
+    # past the stale limit, the driver looks at the port first and finds them; only twice the
+    # limit is a verdict whatever waits (bytes that never make a frame must not defer it).
     with driver._lock:
         frames = fake.frames_sent
         assert wait_for(lambda: fake.frames_sent >= frames + 3, timeout=1.0)
-        driver._check_timers(time.monotonic() + 1.0)
+        last_frame = driver.snapshot().stamp
+        driver._check_timers(last_frame + 1.5 * driver.stale_after_s)
         assert driver.connection.state == "streaming"
+        driver._check_timers(last_frame + 2.5 * driver.stale_after_s)
+        assert driver.connection.state == "stale"
+
+
+def test_an_exception_in_the_reader_faults_the_driver_and_writes_zero(moving, fake):
+    def broken(**kwargs):
+        raise RuntimeError("injected: odometry failed")
+
+    moving._odometry.update = broken  # the next frame's handling raises in the reader thread
+    assert wait_for(lambda: moving.connection.state == "faulted", timeout=2.0)
+    assert wait_for(lambda: fake.commanded == (0, 0), timeout=1.0)
+    assert stands_still(fake)
