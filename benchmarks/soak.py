@@ -6,8 +6,9 @@ One scenario of N turns in scene 1 (mixed commands: go to the door, go there wit
 turns, moves forward and back, words out of the grammar) runs through ``vgpn sim``'s runtime in
 this one process: one runtime, one driver (in its own process, as always), one fake base. While
 the base moves, a fault is injected at a random moment: noise on the receive line (1 s), the
-stream paused (0.6 s), the USB cable pulled (0.8 s). For every fault it checks, on the fake's
-side of the pty:
+stream paused (0.6 s), the USB cable pulled (0.8 s); and one interaction in ten begins with the
+camera unplugged for 2 s (said once when it needed a frame, never twice). For every base fault it
+checks, on the fake's side of the pty:
 
 * **stopped**: a zero reached the base within 2 s of the fault (an unplugged base cannot be
   told anything: it drives on until the cable is back, as a real one does);
@@ -57,6 +58,9 @@ COMMANDS = (
     ("turn 90 degrees right", None),
 )
 FAULTS = ("noise", "pause", "unplug")
+#: Chance that an interaction begins with the camera unplugged (for CAMERA_DOWNTIME_S).
+CAMERA_DROP_CHANCE = 0.1
+CAMERA_DOWNTIME_S = 2.0
 MOVED_LIMIT_M = 0.01
 
 
@@ -105,6 +109,7 @@ class FaultInjector:
         self.world = world
         self.rng = rng
         self.faults: list[dict] = []
+        self.camera_drops: list[dict] = []
         self.resources: list[dict[str, float]] = []
         self._stop = threading.Event()
         self._thread = threading.Thread(target=self._run, name="fault-injector", daemon=True)
@@ -128,11 +133,28 @@ class FaultInjector:
                 if current != last_id:
                     self.resources.append(process_resources())
                     last_id = current
+                    if self.rng.random() < CAMERA_DROP_CHANCE:
+                        self.camera_drops.append(self._drop_camera(current))
+                        last_id = self._interaction()
+                        continue
                 if kobuki.moving and self.rng.random() < 0.1:  # ~a few tenths of a second in
                     self.faults.append(self._inject(self.rng.choice(FAULTS)))
                     last_id = self._interaction()
         except RuntimeError:  # the scenario ended and the fake with it
             pass
+
+    def _drop_camera(self, interaction: int) -> dict:
+        """Unplug the camera as an interaction begins: an interaction that needs a frame must
+        say so once (device_fault) and not move; one that needs none goes on as if nothing."""
+        self.world.camera.disconnect(downtime_s=CAMERA_DOWNTIME_S)
+        prompt_keys: list[str] = []
+        deadline = time.monotonic() + 60.0
+        while self._interaction() == interaction and time.monotonic() < deadline:
+            prompt_keys = list(blackboard_value("/interaction/prompt_keys", []) or [])
+            if self._stop.wait(0.02):
+                break
+        return {"interaction": interaction, "prompts": prompt_keys,
+                "announced": prompt_keys.count("device_fault")}
 
     def _inject(self, kind: str) -> dict:
         kobuki = self.world.kobuki
@@ -165,6 +187,8 @@ class FaultInjector:
                 break
         return {
             "kind": kind,
+            "interaction": interaction,
+            "prompts": prompt_keys,
             "stopped": stopped_at is not None,
             "stop_ms": None if stopped_at is None else round((stopped_at - started) * 1000, 1),
             "moved_after_stop_m": round(moved, 4),
@@ -223,6 +247,9 @@ def run(interactions: int, *, audio: bool, seed: int, out_dir: Path | None = Non
         "announced_once": sum(f["announced"] == 1 for f in faults),
         "announced_never": sum(f["announced"] == 0 for f in faults),
         "announced_more": sum(f["announced"] > 1 for f in faults),
+        "camera_drops": len(drops := [d for i in injectors for d in i.camera_drops]),
+        "camera_drops_announced_once": sum(d["announced"] == 1 for d in drops),
+        "camera_drops_announced_more": sum(d["announced"] > 1 for d in drops),
         "stop_ms_max": {kind: max((f["stop_ms"] for f in faults
                                    if f["kind"] == kind and f["stop_ms"] is not None),
                                   default=None) for kind in FAULTS},
@@ -234,6 +261,7 @@ def run(interactions: int, *, audio: bool, seed: int, out_dir: Path | None = Non
         "threads": flat(samples, "threads") if samples else None,
         "fds": flat(samples, "fds") if samples else None,
         "unannounced": [f for f in faults if f["announced"] != 1][:10],
+        "moved": [f for f in faults if f["moved_after_stop_m"] >= MOVED_LIMIT_M][:10],
     }
 
 
