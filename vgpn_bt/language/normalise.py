@@ -8,6 +8,7 @@ either end, the lexicon's rewrites (left -> leftward...), multi-word object name
 
 from __future__ import annotations
 
+import itertools
 import re
 import unicodedata
 from collections.abc import Callable
@@ -32,10 +33,14 @@ _TYPOGRAPHY = {
     "\u2013": "-",  # the en dash, a minus sign to some keyboards
 }
 _DECIMAL_POINT = re.compile(r"(?<=\d)\.(?=\d)")
-_NOT_WORD = re.compile(r"[^a-z0-9'\u0001]+")
-# A sign before a number that follows no word or number ("-5", "+ 2", "-.5"; not "5-6"):
-# punctuation is dropped, and "-5 meters" would become 5.
-_SIGNED_AMOUNT = re.compile(r"(?<![a-z0-9.])[-+]\s*\.?\d+(?:\.\d+)?")
+_NOT_WORD = re.compile(r"[^a-z0-9'\u0001\u0002\u0003]+")
+# A sign that follows no word or number ("-5", "+ 2", "-five"; not "5-6" or "x-ray"). Punctuation
+# is dropped, and "-5 meters" would become 5, so the sign is kept as a word of its own, one that
+# no text can contain (control characters are spaces by then), until the numbers are digits.
+_SIGN_SYMBOL = re.compile(r"(?<![a-z0-9.])([-+])\s*(?=[a-z0-9.])")
+_SIGN_MARKS = {"-": "\u0002", "+": "\u0003"}
+# A sign before a number, as the refusal quotes it: the symbol, or the word and a space.
+_SIGNS = {"\u0002": "-", "\u0003": "+", "minus": "minus ", "negative": "negative ", "plus": "plus "}
 _INTENSIFIED = ("here", "there", "now")
 
 
@@ -83,16 +88,11 @@ class Normaliser:
                 f"too long for a command: {len(text)} characters (limit {MAX_CHARACTERS})"
             )
         ascii_text = _to_ascii(text).lower()
-        signed = _SIGNED_AMOUNT.search(ascii_text)
-        if signed:
-            raise NotUnderstood(
-                f"signed amount {signed.group()!r}: say the direction instead "
-                "(forward, back, left, right)"
-            )
+        ascii_text = _SIGN_SYMBOL.sub(lambda sign: f" {_SIGN_MARKS[sign.group(1)]} ", ascii_text)
         words = self._tokenise(ascii_text)
+        words = _refuse_signed_amount(numbers_to_digits(words, unit_words=self._unit_words))
         if not words:
             raise NotUnderstood("no words in the command")
-        words = numbers_to_digits(words, unit_words=self._unit_words)
         aliases = self._words.lexicon.unit_aliases
         words = [aliases.get(word, word) for word in words]
         words = self._strip_courtesy(words)
@@ -169,6 +169,21 @@ class Normaliser:
                 out.append(words[index])
                 index += 1
         return out
+
+
+def _refuse_signed_amount(words: list[str]) -> list[str]:
+    """The words without the sign marks, once no sign stands before a number.
+
+    Raises:
+        NotUnderstood: a sign, as a symbol or a word, before a number ("-5", "minus five").
+    """
+    for sign, following in itertools.pairwise(words):
+        if sign in _SIGNS and following[:1].isdigit():
+            raise NotUnderstood(
+                f"signed amount {_SIGNS[sign] + following!r}: say the direction instead "
+                "(forward, back, left, right)"
+            )
+    return [word for word in words if word not in _SIGN_MARKS.values()]
 
 
 def _to_ascii(text: str) -> str:

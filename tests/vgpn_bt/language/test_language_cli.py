@@ -65,9 +65,21 @@ def test_bad_vocabulary_file_exits_2(tmp_path):
 
 
 @pytest.mark.timeout(120)
-@pytest.mark.parametrize("words", [["go forward -5 meters"], ["go", "forward", "-5", "meters"],
-                                   ["turn left -90"]])
-def test_a_signed_amount_is_not_understood(words):
+@pytest.mark.parametrize(
+    ("words", "amount"),
+    [
+        (["go forward -5 meters"], "-5"),
+        (["go", "forward", "-5", "meters"], "-5"),
+        (["turn left -90"], "-90"),
+        (["go forward -five meters"], "-5"),
+        (["--", "go", "forward", "-five", "meters"], "-5"),  # argparse: -five is no option
+        (["go forward minus five meters"], "minus 5"),
+        (["go forward - 5 meters"], "-5"),
+        (["go forward +ten meters"], "+10"),
+        (["go forward \u22125 meters"], "-5"),
+    ],
+)
+def test_a_signed_amount_is_not_understood(words, amount):
     run = vgpn("parse", *words)
     assert run.returncode == 1, run.stderr
-    assert run.stdout.startswith("not understood: signed amount '-")
+    assert run.stdout.startswith(f"not understood: signed amount '{amount}'")
