@@ -288,6 +288,9 @@ MAX_WAV_RATE = 768000
 #: Seconds of a WAV file read at a time (blocks this long keep the resampling's matrix
 #: products efficient; the memory they take is a few MB).
 _BLOCK_S = 2.0
+#: Bytes of a WAV file read at a time at most, whatever its header claims (768 kHz of 64
+#: channels of 8 bytes would make 2 s 786 MB).
+MAX_BLOCK_BYTES = 4 * 1024 * 1024
 #: The fmt chunk's fields: the format tag, channels, rate, byte rate, block align, bits/sample.
 _FMT_FIELDS = "<HHIIHH"
 _FMT_BYTES = struct.calcsize(_FMT_FIELDS)
@@ -340,13 +343,15 @@ class WavFormat:
         return samples.reshape(-1, self.channels)
 
     def blocks(self, seconds: float = _BLOCK_S) -> Iterator[np.ndarray]:
-        """The samples, ``seconds`` at a time, as :meth:`decode` gives them.
+        """The samples, ``seconds`` (or :data:`MAX_BLOCK_BYTES`) at a time, as :meth:`decode`
+        gives them.
 
         Raises:
             AudioFormatError: the file can no longer be read.
         """
         remaining = self.frames * self.frame_bytes
-        block_bytes = max(1, round(seconds * self.rate)) * self.frame_bytes
+        frames = max(1, min(round(seconds * self.rate), MAX_BLOCK_BYTES // self.frame_bytes))
+        block_bytes = frames * self.frame_bytes
         try:
             with self.path.open("rb") as file:
                 file.seek(self.data_offset)

@@ -10,6 +10,7 @@ import numpy as np
 import pytest
 
 from vgpn_bt.speech.audio import (
+    MAX_BLOCK_BYTES,
     SAMPLE_RATE,
     AudioFormatError,
     MicrophoneSource,
@@ -17,6 +18,7 @@ from vgpn_bt.speech.audio import (
     PcmSource,
     WavFileSource,
     input_devices,
+    read_wav_format,
     to_pcm16,
 )
 
@@ -125,6 +127,22 @@ def test_a_long_wav_streams_in_little_memory(tmp_path):
 
     assert samples == 120 * SAMPLE_RATE == round(source.duration_s * SAMPLE_RATE)
     assert peak < 16e6
+
+
+def test_a_block_is_capped_in_bytes_whatever_the_header_claims(tmp_path):
+    # 768 kHz, 64 channels of 8-byte floats: "2 s" would be 786 MB read at once.
+    channels, width, rate = 64, 8, 768000
+    data_size = 3 * MAX_BLOCK_BYTES
+    fmt = struct.pack("<HHIIHH", 3, channels, rate, rate * channels * width, channels * width, 64)
+    path = tmp_path / "wide.wav"
+    path.write_bytes(_riff(_chunk(b"fmt ", fmt), _chunk(b"data", b"", declared=data_size)))
+    with path.open("r+b") as file:
+        file.truncate(file.seek(0, 2) + data_size)  # zeros, sparse on disk
+
+    blocks = [len(block) * channels * width for block in read_wav_format(path).blocks()]
+
+    assert max(blocks) <= MAX_BLOCK_BYTES
+    assert sum(blocks) == data_size
 
 
 def test_streaming_gives_what_converting_the_whole_file_gives(tmp_path):
