@@ -17,7 +17,7 @@ tag                        py_trees
 ``ForceSuccess``           ``FailureIsSuccess``
 ``ForceFailure``           ``SuccessIsFailure``
 ``RetryUntilSuccessful``   ``Retry(num_failures=num_attempts)``
-``Repeat``                 ``Repeat(num_success=num_cycles)``
+``Repeat``                 ``Repeat(num_success=num_cycles)`` (0: SUCCESS, child not ticked)
 ``Timeout``                ``Timeout(duration)`` (seconds, not BT.CPP's msec)
 ``KeepRunningUntilFailure````SuccessIsRunning``
 ``AlwaysSuccess``          ``behaviours.Success``
@@ -145,6 +145,22 @@ def _decorator(factory: Callable[..., py_trees.behaviour.Behaviour], **renames: 
     return build
 
 
+class _Repeat(py_trees.decorators.Repeat):
+    """py_trees' Repeat with BehaviorTree.CPP v4's zero: ``num_cycles="0"`` succeeds at once
+    without ticking the child (py_trees' counts successes up to 0, i.e. repeats forever)."""
+
+    def tick(self) -> Iterator[py_trees.behaviour.Behaviour]:
+        if self.num_success == 0:
+            yield from py_trees.behaviour.Behaviour.tick(self)
+        else:
+            yield from super().tick()
+
+    def update(self) -> py_trees.common.Status:
+        if self.num_success == 0:
+            return py_trees.common.Status.SUCCESS
+        return super().update()
+
+
 def _parallel(*, name: str, children: list, remap: dict[str, str], policy: str, synchronise: bool):
     if policy == "success_on_all":
         chosen = py_trees.common.ParallelPolicy.SuccessOnAll(synchronise=synchronise)
@@ -200,8 +216,8 @@ def register_builtins(registry: NodeRegistry) -> None:
         ("RetryUntilSuccessful", decorators.Retry,
          (Param("num_attempts", int, "failures tolerated before failing", minimum=1),),
          {"num_attempts": "num_failures"}, "Re-runs the child after a failure", True),
-        ("Repeat", decorators.Repeat,
-         (Param("num_cycles", int, "successes needed (-1 forever)", minimum=-1),),
+        ("Repeat", _Repeat,
+         (Param("num_cycles", int, "successes needed (-1 forever, 0 none)", minimum=-1),),
          {"num_cycles": "num_success"}, "Re-runs the child after a success", True),
         ("Timeout", decorators.Timeout,
          (Param("duration", float, "seconds before the child is stopped and fails",

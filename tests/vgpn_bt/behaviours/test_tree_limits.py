@@ -82,6 +82,19 @@ def test_constants_within_range_build(tmp_path, node):
     build(tmp_path, node)
 
 
+@pytest.mark.parametrize("child", ["AlwaysSuccess", "AlwaysFailure"])
+def test_repeat_zero_times_succeeds_without_ticking_its_child(tmp_path, child):
+    # BehaviorTree.CPP v4 (repeat_node.cpp): no cycle to run is SUCCESS at once; py_trees'
+    # Repeat counted successes up to 0, i.e. forever (RUNNING), or failed with its child.
+    tree = build(tmp_path, f'<Repeat name="r" num_cycles="0"><{child} name="c"/></Repeat>')
+    repeat = next(node for node in tree.root.iterate() if node.name == "r")
+
+    for _ in range(3):
+        tree.root.tick_once()
+        assert repeat.status == py_trees.common.Status.SUCCESS
+        assert repeat.children[0].status == py_trees.common.Status.INVALID  # never ticked
+
+
 def test_the_caps_are_the_ones_the_services_carry(tmp_path):
     node = '<MoveBy name="m" distance="1"/>'
     build(tmp_path, node)
