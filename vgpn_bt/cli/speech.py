@@ -112,16 +112,17 @@ def unsayable_word(
         wake_phrase: the wake phrase the recogniser was given.
         wake_phrase_field: where that came from, e.g. ``config.yaml: speech.wake_phrase``.
     """
-    from vgpn_bt.speech.grammar import GrammarError, _phrase_words
+    from vgpn_bt.speech.grammar import GrammarError, phrase_words
     from vgpn_bt.world.semantic_map import SemanticMapError, load_semantic_map
 
     unsaid = set(getattr(error, "words", ()))  # MissingPronunciation's; a GrammarError has none
     if semantic_map is not None:
         for index, obj in enumerate(load_semantic_map(semantic_map).objects):
-            for field, terms in (("category", (obj.category,)), ("attributes", obj.attributes)):
+            for field, kind, terms in (("category", "category", (obj.category,)),
+                                       ("attributes", "attribute", obj.attributes)):
                 for term in terms:
                     try:
-                        words = unsaid & set(_phrase_words(term, kind=field).split())
+                        words = unsaid & set(phrase_words(term, kind=kind).split())
                     except GrammarError as unspeakable:
                         problem = str(unspeakable)
                     else:

@@ -108,8 +108,16 @@ def opt(item: Expr | str) -> Opt:
 _WORD = re.compile(r"^[a-z][a-z']*$")
 
 
-def _phrase_words(term: str, *, kind: str) -> str:
-    """A vocabulary term ("coffee_table", "trash can") as space-separated grammar words."""
+def phrase_words(term: str, *, kind: str) -> str:
+    """A vocabulary term ("coffee_table", "trash can") as space-separated grammar words.
+
+    Args:
+        term: the category or attribute.
+        kind: what the term is, for the error ("category", "attribute").
+
+    Raises:
+        GrammarError: the term is not letters (``attribute 'blue2' is not speakable``).
+    """
     parts = term.lower().replace("_", " ").replace("-", " ").split()
     if not parts or any(not _WORD.match(p) for p in parts):
         raise GrammarError(f"{kind} {term!r} is not speakable: use letters only")
@@ -142,8 +150,8 @@ class CommandGrammar:
         vocabulary = Vocabulary.default() if vocabulary is None else vocabulary
         if not vocabulary.categories:
             raise GrammarError("the vocabulary has no object categories")
-        categories = sorted({_phrase_words(c, kind="category") for c in vocabulary.categories})
-        attributes = sorted({_phrase_words(a, kind="attribute") for a in vocabulary.attributes})
+        categories = sorted({phrase_words(c, kind="category") for c in vocabulary.categories})
+        attributes = sorted({phrase_words(a, kind="attribute") for a in vocabulary.attributes})
         object_phrase: Expr = Ref("object")
         if attributes:
             object_phrase = seq(opt(seq(Ref("attribute"), opt(Ref("attribute")))), Ref("object"))

@@ -124,6 +124,22 @@ def test_listen_names_a_world_category_it_cannot_hear(tmp_path, capsys):
     assert out["error"].startswith(f"{world}: objects[4] (id 'shelf_1'): field 'category': ")
 
 
+def test_listen_names_a_world_attribute_that_is_not_words(tmp_path, capsys):
+    for name in ("scene1_map.yaml", "scene1_map.pgm"):
+        shutil.copy(WORLDS / name, tmp_path / name)
+    world = tmp_path / "world.yaml"
+    world.write_text((WORLDS / "scene1.yaml").read_text().replace("attributes: [blue]",
+                                                                  "attributes: [blue2]"))
+    wav = _write(tmp_path / "quiet.wav", silence(0.5))
+
+    code, out = _run(capsys, "listen", str(wav), "--world", str(world))
+
+    assert code == 2
+    assert out["error"].startswith(f"{world}: objects[3] "), out["error"]
+    assert out["error"].endswith(
+        "field 'attributes': attribute 'blue2' is not speakable: use letters only"), out["error"]
+
+
 def test_say_writes_the_wav(tmp_path, capsys):
     target = tmp_path / "out" / "prompt.wav"
 
