@@ -31,7 +31,8 @@ Format (YAML)::
 Unknown keys are errors (a misspelt key would silently do nothing). Every error names the file
 and the field, e.g. ``scene.yaml: turns[1].point_at: ...``. What only the world's maps can tell,
 a robot, person or object inside a wall or off the map, is a warning
-(:func:`placement_warnings`): the scenario still runs, but it may not test what it means to.
+(:func:`vgpn_bt.sim.placement.placement_warnings`): the scenario still runs, but it may not test
+what it means to.
 """
 
 from __future__ import annotations
@@ -42,15 +43,10 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
-import numpy as np
-
-from vgpn_bt.sim.collision import FootprintCollision
-from vgpn_bt.sim.shapes import Box
 from vgpn_bt.yaml_file import YamlFileError, read_yaml
 
 if TYPE_CHECKING:
-    from vgpn_bt.world.occupancy import OccupancyMap
-    from vgpn_bt.world.semantic_map import SemanticMap
+    pass
 
 ARMS = ("left", "right")
 _TOP_KEYS = frozenset({"name", "description", "world", "robot", "person", "turns"})
@@ -64,8 +60,6 @@ DEFAULT_HEIGHT_M = 1.70
 DEFAULT_TOLERANCE_M = 0.5
 #: The longest overlap delay: beyond it the previous turn has long finished (a scenario typo).
 MAX_AFTER_S = 60.0
-#: An object with no floor this close to its footprint is inside a wall (m).
-OBJECT_FLOOR_REACH_M = 0.1
 
 
 class ScenarioError(ValueError):
@@ -287,81 +281,6 @@ def check_object_ids(scenario: Scenario, object_ids: set[str] | frozenset[str]) 
                     path=scenario.path,
                     field=f"turns[{i}].{key}",
                 )
-
-
-def placement_warnings(
-    scenario: Scenario,
-    semantic_map: SemanticMap,
-    occupancy: OccupancyMap,
-    *,
-    robot_radius: float,
-    person_radius: float,
-) -> list[str]:
-    """What the scenario's world puts inside a wall or off the map: the robot, the person, the
-    semantic map's objects; one line each, naming the file, the item and where it is.
-
-    Args:
-        scenario: the loaded scenario.
-        semantic_map: its world's objects; occupancy: its occupancy map.
-        robot_radius: the base's footprint radius; person_radius: the person's (m).
-    """
-    walls = FootprintCollision(occupancy, radius=robot_radius)
-    where = str(scenario.path) if scenario.path is not None else "<scenario>"
-    warnings = []
-    discs = [("robot.pose", "the robot", scenario.robot_pose[:2], robot_radius)]
-    if scenario.person is not None:
-        discs.append(("person.position", "the person", scenario.person.position, person_radius))
-    for field, item, (x, y), radius in discs:
-        place = _off_map(occupancy, x, y) or _in_wall(walls.clearance(x, y), radius)
-        if place:
-            warnings.append(f"{where}: {field}: {item} at ({x:.2f}, {y:.2f}) {place}")
-    for index, obj in enumerate(semantic_map.objects):
-        x, y = obj.position
-        place = _off_map(occupancy, x, y)
-        if not place and not _floor_beside(occupancy, obj):
-            place = f"is inside a wall (no floor within {OBJECT_FLOOR_REACH_M:g} m of it)"
-        if place:
-            warnings.append(f"{semantic_map.source or '<semantic map>'}: objects[{index}] "
-                            f"(id {obj.id!r}): the "
-                            f"{obj.category} at ({x:.2f}, {y:.2f}) {place}")
-    return warnings
-
-
-def _off_map(occupancy: OccupancyMap, x: float, y: float) -> str | None:
-    row, col = occupancy.world_to_cell(x, y)
-    if not occupancy.in_bounds(row, col):
-        x0, x1, y0, y1 = occupancy.extent()
-        return f"is off the map (x {x0:.2f}..{x1:.2f}, y {y0:.2f}..{y1:.2f})"
-    if occupancy.grid[row, col] < 0:
-        return "is on an unmapped (unknown) cell of the map"
-    return None
-
-
-def _in_wall(clearance: float, radius: float) -> str | None:
-    if clearance <= 0.0:
-        return "is inside a wall or object"
-    if clearance < radius:
-        return f"overlaps a wall or object by {radius - clearance:.2f} m"
-    return None
-
-
-def _floor_beside(occupancy: OccupancyMap, obj: Any) -> bool:
-    """True when a known, unoccupied cell lies within reach of the object's footprint (mapped
-    furniture is occupied itself; one buried in a wall has nothing but wall around)."""
-    box = Box(center=tuple(obj.position), size=tuple(obj.size), yaw=obj.yaw)
-    reach = math.hypot(obj.size[0], obj.size[1]) / 2.0 + OBJECT_FLOOR_REACH_M
-    x, y = obj.position
-    corners = [occupancy.world_to_cell(x + dx, y + dy) for dx in (-reach, reach)
-               for dy in (-reach, reach)]
-    r0, c0 = (max(0, min(cell[i] for cell in corners)) for i in (0, 1))
-    r1 = min(occupancy.height - 1, max(row for row, _ in corners))
-    c1 = min(occupancy.width - 1, max(col for _, col in corners))
-    rows, cols = np.mgrid[r0 : r1 + 1, c0 : c1 + 1]
-    centres = occupancy.cells_to_world(rows.ravel(), cols.ravel())
-    beside = box.contains_xy(centres[:, 0], centres[:, 1], margin=OBJECT_FLOOR_REACH_M)
-    values = occupancy.grid[r0 : r1 + 1, c0 : c1 + 1].ravel()
-    floor = (values >= 0) & (values < occupancy.occupied_level)
-    return bool(floor[beside].any())
 
 
 class _Reader:

@@ -26,8 +26,9 @@ from drivers.kobuki.fake_process import FakeKobukiProcess
 from vgpn_bt.sim.camera import SimCamera
 from vgpn_bt.sim.collision import KOBUKI_RADIUS_M, FootprintCollision
 from vgpn_bt.sim.person import SimPerson
+from vgpn_bt.sim.placement import placement_warnings
 from vgpn_bt.sim.renderer import SceneRenderer
-from vgpn_bt.sim.scenario import Scenario, ScenarioError, Turn, check_object_ids, placement_warnings
+from vgpn_bt.sim.scenario import Scenario, ScenarioError, Turn, check_object_ids
 from vgpn_bt.sim.shapes import Box
 from vgpn_bt.sim.user import SimUser
 from vgpn_bt.world.occupancy import OccupancyMap
@@ -242,10 +243,6 @@ class SimWorld:
         except SemanticMapError as error:
             raise ScenarioError(str(error), path=scenario.path, field="world") from error
         check_object_ids(scenario, frozenset(o.id for o in semantic_map.objects))
-        warnings = placement_warnings(scenario, semantic_map, occupancy,
-                                      robot_radius=KOBUKI_RADIUS_M, person_radius=PERSON_RADIUS_M)
-        for warning in warnings:
-            log.warning("%s", warning)
         x, y, theta = scenario.robot_pose
         person = None
         discs = []
@@ -258,6 +255,10 @@ class SimWorld:
         collision = FootprintCollision(
             occupancy, radius=KOBUKI_RADIUS_M, discs=discs, start=(x, y)
         )
+        warnings = placement_warnings(scenario, semantic_map, collision,
+                                      robot_radius=KOBUKI_RADIUS_M, person_radius=PERSON_RADIUS_M)
+        for warning in warnings:
+            log.warning("%s", warning)
         objects = object_boxes(semantic_map.objects)
         renderer = SceneRenderer(
             boxes=objects + wall_boxes(occupancy, exclude=objects, height=wall_height_m),

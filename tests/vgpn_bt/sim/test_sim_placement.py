@@ -11,8 +11,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from vgpn_bt.sim.collision import KOBUKI_RADIUS_M
-from vgpn_bt.sim.scenario import load_scenario, placement_warnings, scenario_from_dict
+from vgpn_bt.sim.collision import KOBUKI_RADIUS_M, FootprintCollision
+from vgpn_bt.sim.placement import placement_warnings
+from vgpn_bt.sim.scenario import load_scenario, scenario_from_dict
 from vgpn_bt.sim.world import PERSON_RADIUS_M
 from vgpn_bt.world.occupancy import OccupancyMap
 from vgpn_bt.world.semantic_map import load_semantic_map, semantic_map_from_dict
@@ -23,8 +24,9 @@ SCENE1 = DATA / "worlds" / "scene1.yaml"
 
 
 def warnings_for(scenario, semantic_map, occupancy):
-    return placement_warnings(scenario, semantic_map, occupancy, robot_radius=KOBUKI_RADIUS_M,
-                              person_radius=PERSON_RADIUS_M)
+    return placement_warnings(scenario, semantic_map,
+                              FootprintCollision(occupancy, radius=KOBUKI_RADIUS_M),
+                              robot_radius=KOBUKI_RADIUS_M, person_radius=PERSON_RADIUS_M)
 
 
 def scene1_scenario(robot, person):
