@@ -8,6 +8,8 @@ from typing import Any
 
 import yaml
 
+from vgpn_bt.text_file import NotUtf8, decode_utf8
+
 
 class YamlFileError(Exception):
     """The file cannot be read or is not valid YAML; the message says which, and where."""
@@ -38,7 +40,7 @@ def read_yaml(path: Path) -> Any:
         Whatever the document holds (callers validate its shape).
 
     Raises:
-        YamlFileError: "cannot read: <reason>", "not UTF-8: byte 0xNN at offset N" or
+        YamlFileError: "cannot read: <reason>", "not UTF-8: byte 0xNN at byte offset N" or
             "not valid YAML at line L, column C: <problem>".
     """
     try:
@@ -46,11 +48,9 @@ def read_yaml(path: Path) -> Any:
     except OSError as error:
         raise YamlFileError(f"cannot read: {error.strerror or error}") from None
     try:
-        text = data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise YamlFileError(
-            f"not UTF-8: byte 0x{data[error.start]:02x} at offset {error.start}"
-        ) from None
+        text = decode_utf8(data)
+    except NotUtf8 as error:
+        raise YamlFileError(str(error)) from None
     try:
         return yaml.load(text, Loader=_Loader)  # noqa: S506 - a SafeLoader subclass
     except yaml.YAMLError as error:

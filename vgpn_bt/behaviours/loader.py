@@ -39,6 +39,7 @@ from typing import Any
 import py_trees
 
 from vgpn_bt.behaviours.registry import NodeRegistry
+from vgpn_bt.text_file import NotUtf8, decode_utf8
 
 _KEY = re.compile(r"^\{([^{}]+)\}$")
 _RESERVED_ATTRIBUTES = {"name", "ID", "_description"}
@@ -136,7 +137,7 @@ def decode_tree_file(data: bytes, *, path: str) -> str:
     if nul >= 0:
         raise TreeFileError(
             path, data.count(b"\n", 0, nul) + 1, "",
-            f"holds a NUL byte at byte {nul} (UTF-16 or UTF-32?); {advice}",
+            f"holds a NUL byte at byte offset {nul} (UTF-16 or UTF-32?); {advice}",
         )
     declared = _DECLARED_ENCODING.match(data)
     if declared and declared.group(1).decode("ascii", "replace").lower() not in _UTF8_NAMES:
@@ -145,12 +146,9 @@ def decode_tree_file(data: bytes, *, path: str) -> str:
             f"{advice}",
         )
     try:
-        return data.decode("utf-8")
-    except UnicodeDecodeError as error:
-        raise TreeFileError(
-            path, data.count(b"\n", 0, error.start) + 1, "",
-            f"is not UTF-8: byte 0x{data[error.start]:02x} at byte {error.start}; {advice}",
-        ) from None
+        return decode_utf8(data)
+    except NotUtf8 as error:
+        raise TreeFileError(path, error.line, "", f"is {error}; {advice}") from None
 
 
 @dataclass

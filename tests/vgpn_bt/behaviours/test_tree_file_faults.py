@@ -58,11 +58,11 @@ BAD_FILES = {
                           f"<SubTree> nests the tree deeper than {MAX_DEPTH} levels (SubTree"),
     "empty_root.xml": (b"<root/>", "1: <root> holds no <BehaviorTree>"),
     "latin1.xml": (b"<root>\n" + ONE_NODE.encode("latin-1"),
-                   "2: is not UTF-8: byte 0xe9 at byte 48"),
+                   "2: is not UTF-8: byte 0xe9 at byte offset 48"),
     "latin1_declared.xml": (b'<?xml version="1.0" encoding="ISO-8859-1"?>\n'
                             + ONE_NODE.encode("latin-1"), "1: declares encoding 'ISO-8859-1'"),
     "utf16.xml": (('<?xml version="1.0" encoding="UTF-16"?>\n' + ONE_NODE).encode("utf-16"),
-                  "1: holds a NUL byte at byte 3 (UTF-16 or UTF-32?)"),
+                  "1: holds a NUL byte at byte offset 3 (UTF-16 or UTF-32?)"),
 }
 
 

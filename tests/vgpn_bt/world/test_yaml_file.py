@@ -19,7 +19,19 @@ def test_a_non_utf8_file_names_the_byte_offset(tmp_path):
     path.write_bytes(LATIN1)
     with pytest.raises(YamlFileError) as raised:
         read_yaml(path)
-    assert str(raised.value) == "not UTF-8: byte 0xe9 at offset 5"
+    assert str(raised.value) == "not UTF-8: byte 0xe9 at byte offset 5"
+
+
+def test_yaml_and_tree_files_say_the_same_of_the_same_bytes(tmp_path):
+    from vgpn_bt.behaviours.loader import TreeFileError, decode_tree_file
+
+    path = tmp_path / "robot.yaml"
+    path.write_bytes(LATIN1)
+    with pytest.raises(YamlFileError) as yaml_file:
+        read_yaml(path)
+    with pytest.raises(TreeFileError) as tree:
+        decode_tree_file(LATIN1, path="tree.xml")
+    assert str(tree.value).startswith(f"tree.xml:1: is {yaml_file.value}; ")
 
 
 @pytest.mark.parametrize(("load", "error"), [
@@ -33,7 +45,7 @@ def test_every_yaml_loader_reports_a_non_utf8_file_in_one_line(tmp_path, load, e
     with pytest.raises(error) as raised:
         load(path)
     assert str(path) in str(raised.value)
-    assert "offset 5" in str(raised.value)
+    assert "byte offset 5" in str(raised.value)
 
 
 def test_vgpn_exits_2_on_a_non_utf8_config(tmp_path, capsys):
@@ -42,7 +54,7 @@ def test_vgpn_exits_2_on_a_non_utf8_config(tmp_path, capsys):
     assert main(["run", str(path)]) == 2
     err = capsys.readouterr().err
     assert "Traceback" not in err
-    assert f"{path}: -: not UTF-8: byte 0xe9 at offset 5" in err
+    assert f"{path}: -: not UTF-8: byte 0xe9 at byte offset 5" in err
 
 
 @pytest.mark.parametrize(("text", "value"), [
