@@ -172,7 +172,14 @@ class _MotionLeaf(_GoalLeaf):
 
 
 class TurnBy(_MotionLeaf):
-    """Turns in place by ``angle_deg`` or, when it is absent, by what the instruction says."""
+    """Turns in place by ``angle_deg`` or, when it is absent, by what the instruction says.
+
+    RUNNING while turning; SUCCESS on arrival (``result`` is ``arrived``). FAILURE, with the
+    prompt that says why: ``too_far`` (beyond ``navigation.max_turn_deg``) or ``off_map`` (the
+    pose is off the map) when the navigation refuses the turn, and then nothing moves; or the
+    navigation's reason when the turn is aborted (``result`` is the reason; the prompt
+    ``bumped``, ``cliff``, ``wheel_drop`` or ``unreachable``).
+    """
 
     PORTS = (InputPort("instruction", "/command/instruction", "the Instruction"), *_GOAL_PORTS)
     PARAMS = (
@@ -202,7 +209,15 @@ class TurnBy(_MotionLeaf):
 
 
 class MoveBy(_MotionLeaf):
-    """Drives straight by ``distance`` or, when it is absent, by what the instruction says."""
+    """Drives straight by ``distance`` or, when it is absent, by what the instruction says.
+
+    RUNNING while moving; SUCCESS on arrival (``result`` is ``arrived``). FAILURE, with the
+    prompt that says why: ``too_far`` (beyond ``navigation.max_move_m``, or
+    ``navigation.max_backup_m`` backward) or ``off_map`` (the pose is off the map) when the
+    navigation refuses the move, and then nothing moves; or the navigation's reason when the
+    move is aborted (``result`` is the reason; the prompt ``bumped``, ``cliff``, ``wheel_drop``
+    or ``unreachable``).
+    """
 
     PORTS = (InputPort("instruction", "/command/instruction", "the Instruction"), *_GOAL_PORTS)
     PARAMS = (

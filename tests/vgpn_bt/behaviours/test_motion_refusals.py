@@ -84,3 +84,13 @@ def test_parse_command_says_a_spoken_motion_beyond_its_cap_is_too_far(leaf_tree,
     harness.set("/speech/transcript", "go forward -5 meters")
     harness.tick(2)
     assert harness.value("/interaction/failure") == "not_understood"
+
+
+@pytest.mark.parametrize("leaf", ["TurnBy", "MoveBy"])
+def test_the_relative_motions_document_what_each_status_means(leaf):
+    from vgpn_bt.behaviours import motion
+
+    doc = getattr(motion, leaf).__doc__
+    for meaning in ("RUNNING", "SUCCESS", "FAILURE", "too_far", "off_map", "nothing moves",
+                    "reason"):
+        assert meaning in doc, f"{leaf} does not say {meaning!r}"
