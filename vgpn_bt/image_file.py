@@ -21,18 +21,20 @@ def read_image(path: Path, *, max_pixels: int) -> Image.Image:
 
     Raises:
         ImageFileError: no such file, not an image, a malformed one (e.g. a PGM with maxval
-            70000), or more than ``max_pixels`` pixels.
+            70000), more than ``max_pixels`` pixels, or beyond Pillow's own limit (twice
+            ``Image.MAX_IMAGE_PIXELS``), which Pillow checks first.
     """
     try:
         with warnings.catch_warnings():
-            # Pillow warns past its own pixel limit and refuses at twice it; we check ours below.
+            # Pillow warns past its own pixel limit and refuses at twice it, whatever
+            # max_pixels is; we check ours below.
             warnings.simplefilter("ignore", Image.DecompressionBombWarning)
             image = Image.open(path)
     except FileNotFoundError:
         raise ImageFileError(f"{path}: no such file") from None
     except Image.DecompressionBombError as error:
         raise ImageFileError(
-            f"{path}: more than the {max_pixels} pixels accepted (Pillow: {error})"
+            f"{path}: beyond Pillow's decompression-bomb limit ({error})"
         ) from None
     except (UnidentifiedImageError, OSError, ValueError, SyntaxError) as error:
         raise ImageFileError(f"{path}: not a readable image ({_reason(error)})") from None

@@ -39,19 +39,17 @@ def _net_size(text: str | None) -> tuple[int, int] | None:
     return width, height
 
 
-# Pillow's own decompression-bomb limit (a quarter GiB of 24-bit RGB): above any camera's ~50 Mpx
-# photo, and the network sees a small resize of it anyway.
-MAX_PHOTO_PIXELS = 89_478_485
-
-
 def read_image(path: Path):
     """The image as H×W×3 uint8 RGB. Raises BadInput naming the file if it cannot be read."""
     import numpy as np
+    from PIL import Image
 
     from vgpn_bt import image_file
 
     try:
-        image = image_file.read_image(path, max_pixels=MAX_PHOTO_PIXELS)
+        # Pillow's own decompression-bomb limit (a quarter GiB of 24-bit RGB): above any
+        # camera's ~50 Mpx photo, and the network sees a small resize of it anyway.
+        image = image_file.read_image(path, max_pixels=Image.MAX_IMAGE_PIXELS)
     except image_file.ImageFileError as error:
         raise BadInput(str(error)) from None
     return np.asarray(image.convert("RGB"), dtype=np.uint8)

@@ -96,12 +96,26 @@ def png_header_only(width: int, height: int) -> bytes:
     return b"\x89PNG\r\n\x1a\n" + chunk(b"IHDR", header) + chunk(b"IEND", b"")
 
 
-@pytest.mark.parametrize("side", [10_000, 20_000])
-def test_pose_refuses_a_huge_image_from_its_header(tmp_path, side):
-    # 20000^2 trips Pillow's DecompressionBombError; 10000^2 only its warning, then our limit.
+@pytest.mark.parametrize(("side", "refusal"), [
+    # 10000^2 trips only Pillow's warning, then our limit (Pillow's MAX_IMAGE_PIXELS)...
+    (10_000, f"more than the {Image.MAX_IMAGE_PIXELS} pixels accepted: 10000x10000"),
+    # ...20000^2 Pillow's DecompressionBombError (twice that), which the message says.
+    (20_000, "beyond Pillow's decompression-bomb limit (Image size (400000000 pixels) exceeds"),
+])
+def test_pose_refuses_a_huge_image_from_its_header(tmp_path, side, refusal):
     photo = tmp_path / "huge.png"
     photo.write_bytes(png_header_only(side, side))
     result = run_vgpn("pose", str(photo))
     assert result.returncode == 2
     assert result.stderr.count("\n") == 1, result.stderr
-    assert f"{photo}: more than the 89478485 pixels accepted" in result.stderr
+    assert f"{photo}: {refusal}" in result.stderr
+
+
+def test_pose_takes_its_pixel_limit_from_pillow(tmp_path, monkeypatch, capsys):
+    from vgpn_bt.cli import main
+
+    monkeypatch.setattr(Image, "MAX_IMAGE_PIXELS", 1000)  # a setting of Pillow's, not ours
+    photo = tmp_path / "small.png"
+    photo.write_bytes(png_header_only(40, 40))
+    assert main(["pose", str(photo)]) == 2
+    assert f"{photo}: more than the 1000 pixels accepted: 40x40" in capsys.readouterr().err

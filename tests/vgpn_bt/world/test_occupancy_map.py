@@ -260,7 +260,7 @@ BAD_PGMS = {
                      "maxval must be greater than 0 and less than 65536"),
     # Pillow refuses this one itself (decompression bomb)...
     "100000x100000": (b"P5\n100000 100000\n255\n" + bytes(100),
-                      f"more than the {MAX_MAP_CELLS} pixels accepted (Pillow:"),
+                      "beyond Pillow's decompression-bomb limit (Image size"),
     # ...and this one we refuse from the header, before decoding (no pixels follow).
     "5000x5000": (b"P5\n5000 5000\n255\n",
                   f"more than the {MAX_MAP_CELLS} pixels accepted: 5000x5000"),
