@@ -48,11 +48,11 @@ class ParseCommand(WorkerLeaf):
     def finish(self, result: Any) -> py_trees.common.Status:
         self.write("parse_ms", self.elapsed_s * 1000.0)
         if not result.ok or result.instruction is None:
-            unknown = getattr(result, "unknown_word", None)
+            unknown = result.unknown_word
             if unknown and str(result.error or "").startswith("unknown object"):
                 # A thing the world does not have: say so, naming it.
                 write_failure(self, "no_such_object", {"object": unknown})
-            elif getattr(result, "prompt", None):
+            elif result.prompt:
                 write_failure(self, result.prompt, result.prompt_fields)
             else:
                 write_failure(self, "not_understood")

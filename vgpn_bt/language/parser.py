@@ -89,6 +89,7 @@ class ParseResult:
             "source": self.source,
             "unknown_word": self.unknown_word,
             "prompt": self.prompt,
+            "prompt_fields": self.prompt_fields,
         }
 
 

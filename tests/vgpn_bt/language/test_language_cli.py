@@ -58,6 +58,15 @@ def test_text_output_and_world_vocabulary(tmp_path):
 
 
 @pytest.mark.timeout(120)
+def test_a_motion_beyond_its_cap_gives_the_prompt_and_its_fields_in_json():
+    run = vgpn("parse", "--json", "move back five meters")
+    assert run.returncode == 1, run.stderr
+    data = json.loads(run.stdout)
+    assert (data["prompt"], data["prompt_fields"]) == (
+        "too_far", {"motion": "back up", "limit": "2 meters"})
+
+
+@pytest.mark.timeout(120)
 def test_bad_vocabulary_file_exits_2(tmp_path):
     run = vgpn("parse", "--json", "--vocabulary", str(tmp_path / "none.yaml"), "stop")
     assert run.returncode == 2

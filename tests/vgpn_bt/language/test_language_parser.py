@@ -74,6 +74,7 @@ def test_a_motion_beyond_its_cap_carries_the_prompt_that_says_why(parser):
     assert (result.prompt, result.prompt_fields) == (
         "too_far", {"motion": "back up", "limit": "2 meters"})
     assert result.to_json()["prompt"] == "too_far"
+    assert result.to_json()["prompt_fields"] == {"motion": "back up", "limit": "2 meters"}
     assert parser.parse("go to the giraffe").prompt is None
 
 
