@@ -302,21 +302,22 @@ class RuntimeBuilder:
             if audio is None:
                 speech: Any = TextSpeechInput()
             else:
-                from vgpn_bt.speech.listener import Listener
+                from vgpn_bt.speech.listener import LIVE_REOPEN_BACKOFF_S, Listener
 
                 if recognizer is None:
                     from vgpn_bt.speech.recognizer import SpeechRecognizer
 
                     recognizer = SpeechRecognizer(vocabulary=hearing_vocabulary(vocabulary),
                                                   **recognizer_options(config))
-                listener = Listener(audio, recognizer)
+                # A live stream: a microphone that goes away is reopened when it is back.
+                listener = Listener(audio, recognizer, reopen_backoff_s=LIVE_REOPEN_BACKOFF_S)
                 listener.start()
                 stack.callback(listener.stop)
                 speech = ListenerSpeechInput(listener)
             executor = ThreadPoolExecutor(max_workers=4, thread_name_prefix="vgpn-worker")
             stack.callback(executor.shutdown, wait=False, cancel_futures=True)
-            # A dead listening thread (the microphone) faults the robot instead of leaving
-            # it deaf.
+            # A lost microphone (or a dead listening thread) faults the robot instead of
+            # leaving it deaf, until it hears again.
             health = {"base": base_streaming(base),
                       **({} if listener is None else {"microphone": listener_alive(listener)}),
                       **(device_health or {})}

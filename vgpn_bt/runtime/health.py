@@ -71,10 +71,17 @@ def base_streaming(base: object, *, grace_s: float | None = None,
 
 def listener_alive(listener: object, *, clock: Callable[[], float] = time.monotonic
                    ) -> Callable[[], bool]:
-    """The speech listener's thread is running (debounced): a dead one leaves the robot deaf.
+    """The speech listener hears: its source is not lost and its thread runs. A lost source
+    (the microphone unplugged, being reopened) is unusable at once and usable again as soon as
+    it reopens; a dead thread after the debounce. Either way the robot is deaf.
 
     Args:
         listener: the ``vgpn_bt.speech.listener.Listener``.
         clock: monotonic seconds.
     """
-    return DebouncedHealth(lambda: listener.running, clock=clock)
+    thread_alive = DebouncedHealth(lambda: listener.running, clock=clock)
+
+    def usable() -> bool:
+        return thread_alive() and not listener.source_lost
+
+    return usable

@@ -82,6 +82,7 @@ class QueuedAudio:
 
     def __init__(self) -> None:
         self._queue: queue.Queue[list[bytes] | None] = queue.Queue()
+        self._closed = False
 
     def play(self, chunks: Iterable[bytes]) -> None:
         """Queue one utterance's audio."""
@@ -89,7 +90,14 @@ class QueuedAudio:
 
     def close(self) -> None:
         """End the stream (the reader's iteration stops)."""
+        self._closed = True
         self._queue.put(self._END)
+
+    @property
+    def closed(self) -> bool:
+        """True after :meth:`close`: the stream ended on purpose (the listener does not reopen
+        it)."""
+        return self._closed
 
     def __iter__(self) -> Iterator[bytes]:
         while True:

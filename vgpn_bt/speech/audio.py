@@ -45,6 +45,10 @@ class NoAudioDevice(AudioError):
     """No usable sound device; the message says what was found."""
 
 
+class AudioDeviceLost(AudioError):
+    """A live device stopped giving audio (unplugged); the message names it and says how."""
+
+
 class AudioSource(ABC):
     """Something that yields 16 kHz mono int16 chunks.
 
@@ -181,13 +185,18 @@ class WavFileSource(AudioSource):
 class MicrophoneSource(AudioSource):
     """The default (or a named) input device through PortAudio (sounddevice.RawInputStream).
 
+    A device that goes away (a read fails, or gives no samples) ends the iteration with
+    :class:`AudioDeviceLost`, its stream released; :meth:`open` (or iterating again) reopens
+    it once it is back. :meth:`close` is the owner's end of the stream: :attr:`closed` tells
+    a reader not to reopen it.
+
     Args:
         device: a sounddevice device index or name; None for the default input.
         chunk_samples: samples per chunk (one blocking read).
 
     Raises:
-        NoAudioDevice: on :meth:`open` when PortAudio is missing or has no input device; the
-            message lists what was found.
+        NoAudioDevice: on :meth:`open` when PortAudio is missing or has no input device, or the
+            device cannot be opened (e.g. it is unplugged); the message lists what was found.
     """
 
     def __init__(
@@ -196,11 +205,19 @@ class MicrophoneSource(AudioSource):
         self.device = device
         self.chunk_samples = chunk_samples
         self._stream = None
+        self._closed = False
+
+    @property
+    def closed(self) -> bool:
+        """True after :meth:`close` (until the next :meth:`open`): the stream was ended on
+        purpose, not lost."""
+        return self._closed
 
     def open(self) -> None:
         """Open the input stream (done on first iteration if not called)."""
         if self._stream is not None:
             return
+        self._closed = False
         sounddevice = _import_sounddevice()
         inputs = input_devices()
         if not inputs:
@@ -215,7 +232,7 @@ class MicrophoneSource(AudioSource):
             )
             self._stream.start()
         except Exception as error:  # PortAudioError, ValueError for a bad device name
-            self._stream = None
+            self._release()
             raise NoAudioDevice(
                 f"cannot open input device {self.device!r} at 16 kHz mono: {error}; "
                 f"{describe_devices()}"
@@ -223,17 +240,33 @@ class MicrophoneSource(AudioSource):
 
     def chunks(self) -> Iterator[bytes]:
         self.open()
-        while self._stream is not None:
-            data, overflowed = self._stream.read(self.chunk_samples)
+        while (stream := self._stream) is not None:
+            try:
+                data, overflowed = stream.read(self.chunk_samples)
+            except Exception as error:  # PortAudioError: the device went away
+                if self._stream is None:
+                    return  # closed by its owner meanwhile
+                self._release()
+                raise AudioDeviceLost(f"input device {self.device!r} went away: {error}") \
+                    from error
+            if not len(data):  # a blocking read returns every frame asked for, if any
+                self._release()
+                raise AudioDeviceLost(f"input device {self.device!r} went away: a read gave "
+                                      "no samples")
             if overflowed:
                 logger.warning("microphone input overflowed: audio was dropped")
             yield bytes(data)
 
     def close(self) -> None:
-        if self._stream is not None:
-            self._stream.stop()
-            self._stream.close()
-            self._stream = None
+        self._closed = True
+        self._release()
+
+    def _release(self) -> None:
+        """Close the stream, if any (PortAudio aborts it first and ignores the errors of a
+        device that is gone)."""
+        stream, self._stream = self._stream, None
+        if stream is not None:
+            stream.close()
 
 
 def _import_sounddevice():  # noqa: ANN202 - the module
