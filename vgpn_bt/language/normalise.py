@@ -33,6 +33,8 @@ _TYPOGRAPHY = {
     "\u2013": "-",  # the en dash, a minus sign to some keyboards
 }
 _DECIMAL_POINT = re.compile(r"(?<=\d)\.(?=\d)")
+# A number written from its point (".5"), which would become 5 once punctuation is dropped.
+_LEADING_POINT = re.compile(r"(?<![a-z0-9.])\.(?=\d)")
 _NOT_WORD = re.compile(r"[^a-z0-9'\u0001\u0002\u0003]+")
 # A sign that follows no word or number ("-5", "+ 2", "-five"; not "5-6" or "x-ray"). Punctuation
 # is dropped, and "-5 meters" would become 5, so the sign is kept as a word of its own, one that
@@ -109,7 +111,7 @@ class Normaliser:
 
     def _tokenise(self, text: str) -> list[str]:
         contractions = self._words.lexicon.contractions
-        text = _DECIMAL_POINT.sub("\u0001", text)
+        text = _DECIMAL_POINT.sub("\u0001", _LEADING_POINT.sub("0\u0001", text))
         text = _NOT_WORD.sub(" ", text)
         words = []
         for raw in text.split():
