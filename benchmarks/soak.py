@@ -13,7 +13,8 @@ checks, on the fake's side of the pty:
 * **stopped**: a zero reached the base within 2 s of the fault (an unplugged base cannot be
   told anything: it drives on until the cable is back, as a real one does);
 * **moves after the stop**: from that zero until the next interaction began, the true pose moved
-  less than 1 cm (else counted);
+  less than 1 cm (else counted; the safety back-off from a bumper the base met meanwhile -- an
+  unplugged base drives on into a wall -- is counted apart);
 * **announced**: that interaction said the ``device_fault`` prompt exactly once;
 
 and over the whole run: log records with a traceback and exceptions that escaped a thread
@@ -176,6 +177,7 @@ class FaultInjector:
             self._stop.wait(max(0.0, 1.0 - (time.monotonic() - started)))
             kobuki.stream_noise(False)
         stop_pose = kobuki.true_pose
+        hazards_before = len(kobuki.hazard_log)
         moved = 0.0
         prompt_keys: list[str] = []
         deadline = time.monotonic() + 60.0
@@ -185,9 +187,14 @@ class FaultInjector:
             prompt_keys = list(blackboard_value("/interaction/prompt_keys", []) or [])
             if self._stop.wait(0.02):
                 break
+        # A bumper met meanwhile (an unplugged base drove on into a wall) is answered by the
+        # safety back-off: a motion away from the hazard, counted apart.
+        backed_off = any(bumper or cliff for _, bumper, cliff, _ in
+                         kobuki.hazard_log[hazards_before:])
         return {
             "kind": kind,
             "interaction": interaction,
+            "backed_off": backed_off,
             "prompts": prompt_keys,
             "stopped": stopped_at is not None,
             "stop_ms": None if stopped_at is None else round((stopped_at - started) * 1000, 1),
@@ -243,7 +250,9 @@ def run(interactions: int, *, audio: bool, seed: int, out_dir: Path | None = Non
         "minutes": round((time.monotonic() - started) / 60.0, 1),
         "faults": {kind: sum(f["kind"] == kind for f in faults) for kind in FAULTS},
         "not_stopped": sum(not f["stopped"] for f in faults),
-        "moves_after_stop": sum(f["moved_after_stop_m"] >= MOVED_LIMIT_M for f in faults),
+        "moves_after_stop": sum(f["moved_after_stop_m"] >= MOVED_LIMIT_M and not f["backed_off"]
+                                for f in faults),
+        "backed_off_from_a_bump": sum(f["backed_off"] for f in faults),
         "announced_once": sum(f["announced"] == 1 for f in faults),
         "announced_never": sum(f["announced"] == 0 for f in faults),
         "announced_more": sum(f["announced"] > 1 for f in faults),

@@ -18,7 +18,9 @@ Behaviour (fact sheet §2.2, §5, §6, §8), with what differs from kobuki_core 
 * no good frame for ``stale_after_s`` (0.1 s) -> ``stale``, but only once the port has been
   checked for bytes already waiting (a reader that was itself kept from running is not a dead
   link); the next good frame -> ``streaming``;
-* the port going away -> ``disconnected``, reopened with exponential back-off (0.1 s .. 2 s);
+* the port going away -> ``disconnected``, reopened with exponential back-off (0.05 s ..
+  0.25 s: an unplugged base keeps executing its last command, so every tenth of a second between
+  the cable coming back and the first zero is up to 3 cm driven blind; a failed open is cheap);
 * bytes but no valid frame for ``not_kobuki_after_s`` -> ``faulted`` (:class:`NotAKobuki`).
 
 Safety: the driver stops the base by itself, so even a bare driver with nothing above it (no
@@ -157,7 +159,7 @@ class KobukiDriver:
         watchdog_s: float = 0.6,
         stale_after_s: float = 0.1,
         not_kobuki_after_s: float = 2.0,
-        reconnect_backoff_s: tuple[float, float] = (0.1, 2.0),
+        reconnect_backoff_s: tuple[float, float] = (0.05, 0.25),
         read_timeout_s: float = 0.025,
         zero_resend_s: float = 0.05,
     ) -> None:

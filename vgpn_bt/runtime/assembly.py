@@ -318,7 +318,8 @@ class RuntimeBuilder:
             stack.callback(executor.shutdown, wait=False, cancel_futures=True)
             # A lost microphone (or a dead listening thread) faults the robot instead of
             # leaving it deaf, until it hears again.
-            health = {"base": base_streaming(base),
+            base_grace_s = navigation.config.odometry_timeout_s / 2
+            health = {"base": base_streaming(base, grace_s=base_grace_s),
                       **({} if listener is None else {"microphone": listener_alive(listener)}),
                       **(device_health or {})}
             speaker = Speaker(voice=config.voice, cache_dir=tts_dir, play=play,

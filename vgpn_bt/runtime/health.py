@@ -35,7 +35,7 @@ class DebouncedHealth:
         return now - self._failing_since < self.grace_s
 
 
-def base_streaming(base: object, *, grace_s: float | None = None,
+def base_streaming(base: object, *, grace_s: float,
                    clock: Callable[[], float] = time.monotonic) -> Callable[[], bool]:
     """The Kobuki driver's link is usable: streaming, or stale for less than ``grace_s`` since
     its last good frame (a blip). A port that went away (disconnected, reopening, identifying)
@@ -44,15 +44,11 @@ def base_streaming(base: object, *, grace_s: float | None = None,
     Args:
         base: the ``KobukiDriver`` (``connection.state``, ``odometry().stamp``).
         grace_s: how long after the last good frame a stale link still counts as usable;
-            default half the navigation's ``odometry_timeout_s``, so that the guard has
-            faulted the robot ("my base is not working") before a goal gives up on the silent
-            base (which the motion leaves would explain as "I can't get there").
+            the builder gives half the navigation's ``odometry_timeout_s``, so that the guard
+            has faulted the robot ("my base is not working") before a goal gives up on the
+            silent base (which the motion leaves would explain as "I can't get there").
         clock: monotonic seconds, the clock the driver stamps frames with.
     """
-    if grace_s is None:
-        from vgpn_bt.navigation.service import NavigationConfig  # heavy: only when used
-
-        grace_s = NavigationConfig.odometry_timeout_s / 2
 
     def usable() -> bool:
         state = base.connection.state
