@@ -430,11 +430,11 @@ class FakeKobuki:
             contact = self.collision(*self._arc(linear, angular, dt))
             bumped, blocked = contact & 0x07, bool(contact)
             if blocked:
-                free, blocked = 0.0, dt
+                free, contact_at = 0.0, dt  # bisect for the time of contact
                 for _ in range(8):
-                    middle = (free + blocked) / 2.0
+                    middle = (free + contact_at) / 2.0
                     if self.collision(*self._arc(linear, angular, middle)):
-                        blocked = middle
+                        contact_at = middle
                     else:
                         free = middle
                 moved = free

@@ -125,3 +125,53 @@ def sim_runtime_for(tmp_path):
             parts["base"].stop()
         parts["world"].close()
     py_trees.blackboard.Blackboard.clear()
+
+
+# ------------------------------------------------------------------ helpers for runtime tests
+
+SCENARIOS = ROOT / "vgpn_bt" / "sim" / "data" / "scenarios"
+S = py_trees.common.Status
+
+
+def prompt(key: str, **fields: object) -> str:
+    """The shipped catalogue's text for a prompt, e.g. ``prompt("device_fault", device="base")``."""
+    from vgpn_bt.speech.prompts import PromptCatalogue
+
+    return PromptCatalogue.load().text(key, **fields)
+
+
+def spoken(runtime) -> list[str]:
+    """Everything the robot said since it started."""
+    return [utterance.text for utterance in runtime.services.speaker.history]
+
+
+def tick_until(runtime, condition, *, max_ticks: int, what: str) -> None:
+    """Tick at about 20 Hz until ``condition()``; fails (no timing assertion) if never."""
+    for _ in range(max_ticks):
+        runtime.runner.tick()
+        if condition():
+            return
+        time.sleep(0.05)
+    raise AssertionError(f"not {what} after {max_ticks} ticks (said {spoken(runtime)})")
+
+
+def tick_for(runtime, ticks: int) -> None:
+    for _ in range(ticks):
+        runtime.runner.tick()
+        time.sleep(0.05)
+
+
+def status(runtime, name: str):
+    """The status of the tree node at path ``name`` (e.g. ``interaction/wait_for_wake_word``)."""
+    return next(node.status for node in runtime.runner.tree.root.iterate() if node.name == name)
+
+
+def waiting_for_wake_word(runtime) -> bool:
+    return status(runtime, "interaction/wait_for_wake_word") == S.RUNNING
+
+
+def stands_still(world, seconds: float = 0.4) -> bool:
+    """Whether the simulator's true pose does not change over ``seconds``."""
+    before = world.true_pose()
+    time.sleep(seconds)
+    return world.true_pose() == before

@@ -17,48 +17,18 @@ import pytest
 
 from vgpn_bt.world.frames import Pose2D
 
-from .conftest import ROOT
+from .conftest import (
+    SCENARIOS,
+    prompt,
+    spoken,
+    stands_still,
+    tick_for,
+    tick_until,
+    waiting_for_wake_word,
+)
 
-SCENARIOS = ROOT / "vgpn_bt" / "sim" / "data" / "scenarios"
-BASE_FAULT = "Sorry, my base is not working. I have stopped."
-CAMERA_FAULT = "Sorry, my camera is not working. I have stopped."
-S = py_trees.common.Status
-
-
-def tick_until(runtime, condition, *, max_ticks: int, what: str) -> None:
-    """Tick at about 20 Hz until ``condition()``; fails (no timing assertion) if never."""
-    for _ in range(max_ticks):
-        runtime.runner.tick()
-        if condition():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"not {what} after {max_ticks} ticks (said {spoken(runtime)})")
-
-
-def tick_for(runtime, ticks: int) -> None:
-    for _ in range(ticks):
-        runtime.runner.tick()
-        time.sleep(0.05)
-
-
-def status(runtime, name: str) -> S:
-    """The status of the tree node at path ``name`` (e.g. ``interaction/wait_for_wake_word``)."""
-    return next(node.status for node in runtime.runner.tree.root.iterate() if node.name == name)
-
-
-def waiting_for_wake_word(runtime) -> bool:
-    return status(runtime, "interaction/wait_for_wake_word") == S.RUNNING
-
-
-def spoken(runtime) -> list[str]:
-    """Everything the robot said since it started."""
-    return [utterance.text for utterance in runtime.services.speaker.history]
-
-
-def stands_still(world, seconds: float = 0.4) -> bool:
-    before = world.true_pose()
-    time.sleep(seconds)
-    return world.true_pose() == before
+BASE_FAULT = prompt("device_fault", device="base")
+CAMERA_FAULT = prompt("device_fault", device="camera")
 
 
 def drive(runtime, world, utterance: str) -> None:

@@ -14,7 +14,7 @@ from vgpn_bt.runtime.assembly import (
 )
 from vgpn_bt.world.frames import Pose2D
 
-from .conftest import ROOT
+from .conftest import ROOT, tick_until
 
 SCENARIO = ROOT / "vgpn_bt" / "sim" / "data" / "scenarios" / "move_forward.yaml"
 #: How long the test's own listener keeps the robot "speaking" (the simulator's prompt is not
@@ -50,15 +50,6 @@ class SpeakingRecorder:
         before = Pose2D(*self.world.true_pose())
         time.sleep(SPEAKING_S)
         self.moved_while_speaking.append(Pose2D(*self.world.true_pose()).distance_to(before))
-
-
-def tick_until(runtime, condition, *, max_ticks: int, what: str) -> None:
-    for _ in range(max_ticks):
-        runtime.runner.tick()
-        if condition():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"not {what} after {max_ticks} ticks")
 
 
 @pytest.mark.timeout(120)

@@ -29,17 +29,18 @@ from vgpn_bt.speech.recognizer import SpeechRecognizer
 from vgpn_bt.speech.synthetic import FLITE_SLT, silence, synthesize
 from vgpn_bt.world.frames import Pose2D
 
-from .fake_portaudio import FakePortAudio
-from .test_device_faults_end_to_end import (
+from .conftest import (
     SCENARIOS,
+    prompt,
     spoken,
     stands_still,
     tick_for,
     tick_until,
     waiting_for_wake_word,
 )
+from .fake_portaudio import FakePortAudio
 
-MICROPHONE_FAULT = "Sorry, my microphone is not working. I have stopped."
+MICROPHONE_FAULT = prompt("device_fault", device="microphone")
 
 
 def wait_for(condition, *, what: str, tries: int = 200) -> None:

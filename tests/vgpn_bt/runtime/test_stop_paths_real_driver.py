@@ -19,19 +19,10 @@ import pytest
 from vgpn_bt.behaviours.interaction import PROMPTS_KEY
 from vgpn_bt.world.frames import Pose2D
 
-from .conftest import ROOT
+from .conftest import SCENARIOS, prompt, stands_still, tick_until
 
-BASE_FAULT = "Sorry, my base is not working. I have stopped."
-SCENARIO = ROOT / "vgpn_bt" / "sim" / "data" / "scenarios" / "move_forward.yaml"
-
-
-def tick_until(runtime, condition, *, max_ticks: int, what: str) -> None:
-    for _ in range(max_ticks):
-        runtime.runner.tick()
-        if condition():
-            return
-        time.sleep(0.05)
-    raise AssertionError(f"not {what} after {max_ticks} ticks")
+BASE_FAULT = prompt("device_fault", device="base")
+SCENARIO = SCENARIOS / "move_forward.yaml"
 
 
 def start_moving(sim_runtime_for):
@@ -50,12 +41,6 @@ def zero_arrives(world, timeout: float = 1.0) -> bool:
     while world.kobuki.commanded != (0, 0) and time.monotonic() < deadline:
         time.sleep(0.01)
     return world.kobuki.commanded == (0, 0)
-
-
-def stands_still(world, seconds: float = 0.4) -> bool:
-    before = world.true_pose()
-    time.sleep(seconds)
-    return world.true_pose() == before
 
 
 @pytest.mark.timeout(120)
