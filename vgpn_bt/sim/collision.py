@@ -66,9 +66,17 @@ class FootprintCollision:
         self._lock = threading.Lock()
 
     def clearance(self, x: float, y: float) -> float:
-        """Distance (m) from the point (x, y) to the nearest obstacle; <= 0 inside one.
+        """Distance (m) from the point (x, y) to the nearest obstacle (a wall or a disc); <= 0
+        inside one."""
+        wall = self.wall_clearance(x, y)
+        for dx, dy, dr in self.discs:
+            wall = min(wall, math.hypot(x - dx, y - dy) - dr)
+        return wall
 
-        Interpolated bilinearly between cell centres, so it is exact against straight walls.
+    def wall_clearance(self, x: float, y: float) -> float:
+        """Distance (m) from the point (x, y) to the nearest occupied cell of the map (the grid's
+        edge counts); <= 0 inside one. Interpolated bilinearly between cell centres, so it is
+        exact against straight walls.
         """
         local = self.occupancy.world_to_map_frame(x, y) / self.occupancy.resolution - 0.5
         col, row = float(local[0]), float(local[1])
@@ -83,8 +91,6 @@ class FootprintCollision:
                 (1 - fr) * ((1 - fc) * patch[0, 0] + fc * patch[0, 1])
                 + fr * ((1 - fc) * patch[1, 0] + fc * patch[1, 1])
             )
-        for dx, dy, dr in self.discs:
-            wall = min(wall, math.hypot(x - dx, y - dy) - dr)
         return wall
 
     def penetration(self, x: float, y: float) -> float:

@@ -38,7 +38,8 @@ def placement_warnings(
     Args:
         scenario: the loaded scenario.
         semantic_map: its world's objects.
-        walls: the world's collision model (its occupancy map and clearance field).
+        walls: the world's collision model (its occupancy map and wall clearance field; its
+            discs, the person among them, are not walls).
         robot_radius: the base's footprint radius; person_radius: the person's (m).
     """
     occupancy = walls.occupancy
@@ -48,7 +49,7 @@ def placement_warnings(
     if scenario.person is not None:
         discs.append(("person.position", "the person", scenario.person.position, person_radius))
     for field, item, (x, y), radius in discs:
-        place = _off_map(occupancy, x, y) or _in_wall(walls.clearance(x, y), radius)
+        place = _off_map(occupancy, x, y) or _in_wall(walls.wall_clearance(x, y), radius)
         if place:
             warnings.append(f"{where}: {field}: {item} at ({x:.2f}, {y:.2f}) {place}")
     for index, obj in enumerate(semantic_map.objects):
