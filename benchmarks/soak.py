@@ -178,15 +178,21 @@ class FaultInjector:
             kobuki.stream_noise(False)
         stop_pose = kobuki.true_pose
         hazards_before = len(kobuki.hazard_log)
-        moved = 0.0
+        track: list[tuple[float, tuple[float, float, float]]] = []
         prompt_keys: list[str] = []
         deadline = time.monotonic() + 60.0
         while self._interaction() == interaction and time.monotonic() < deadline:
-            pose = kobuki.true_pose
-            moved = max(moved, math.dist(pose[:2], stop_pose[:2]))
+            track.append((time.monotonic(), kobuki.true_pose))
             prompt_keys = list(blackboard_value("/interaction/prompt_keys", []) or [])
             if self._stop.wait(0.02):
                 break
+        # This thread shares the robot's interpreter and may notice the next interaction late:
+        # only poses sampled before that interaction's recorded start count.
+        next_started = float(blackboard_value("/interaction/started", math.inf) or math.inf)
+        if self._interaction() == interaction:
+            next_started = math.inf
+        moved = max((math.dist(pose[:2], stop_pose[:2]) for stamp, pose in track
+                     if stamp < next_started), default=0.0)
         # A bumper met meanwhile (an unplugged base drove on into a wall) is answered by the
         # safety back-off: a motion away from the hazard, counted apart.
         backed_off = any(bumper or cliff for _, bumper, cliff, _ in
