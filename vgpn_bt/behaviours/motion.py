@@ -33,7 +33,10 @@ REASON_PROMPTS = {
     "no_path": "unreachable",
     "recoveries_exhausted": "unreachable",
     "no_progress": "unreachable",
+    "no_odometry": "device_fault",  # the base went silent: its fault, not the way's
 }
+#: Placeholders of the prompts above beyond the reason itself.
+REASON_FIELDS = {"no_odometry": {"device": "base"}}
 
 
 def goal_outcome(navigation: Any, goal_id: Any) -> tuple[str, str]:
@@ -84,7 +87,8 @@ class _GoalLeaf(Leaf):
             return Status.SUCCESS
         if state in FAILED:
             self.write("result", reason or state)
-            write_failure(self, REASON_PROMPTS.get(reason, "unreachable"), {"reason": reason})
+            write_failure(self, REASON_PROMPTS.get(reason, "unreachable"),
+                          {"reason": reason, **REASON_FIELDS.get(reason, {})})
             self.feedback_message = f"goal {state}: {reason}"
             return Status.FAILURE
         self.feedback_message = state

@@ -239,7 +239,7 @@ def test_navigate_without_goal_fails_unreachable(leaf_tree):
 
 @pytest.mark.parametrize(("reason", "prompt"), [
     ("no_path", "unreachable"), ("bumped", "bumped"), ("no_progress", "unreachable"),
-    ("cliff", "cliff"), ("wheel_drop", "wheel_drop"),
+    ("cliff", "cliff"), ("wheel_drop", "wheel_drop"), ("no_odometry", "device_fault"),
 ])
 def test_navigate_failure_reasons(leaf_tree, reason, prompt):
     harness = leaf_tree('<Sequence name="s"><Navigate name="go"/>'
@@ -251,6 +251,8 @@ def test_navigate_failure_reasons(leaf_tree, reason, prompt):
     assert harness.status("go") == S.FAILURE
     assert harness.value("/navigation/result") == reason
     assert harness.value("/interaction/failure") == prompt
+    if prompt == "device_fault":  # its prompt names the device
+        assert harness.value("/interaction/failure_fields")["device"] == "base"
 
 
 def test_navigation_result_is(leaf_tree):
