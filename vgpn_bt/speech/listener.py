@@ -35,8 +35,8 @@ logger = logging.getLogger(__name__)
 
 EventKind = Literal["woke", "transcript", "timeout", "stopped"]
 
-#: (first, longest) seconds between attempts to reopen a live source that went away (as the
-#: Kobuki driver reopens its port).
+#: (first, longest) seconds between attempts to reopen a live source that went away (the
+#: Kobuki driver's pattern; slower than its port's, since a robot that cannot hear stands still).
 LIVE_REOPEN_BACKOFF_S = (0.1, 2.0)
 
 
