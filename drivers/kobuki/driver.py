@@ -39,10 +39,7 @@ navigation, no safety monitor) never keeps pushing into a hazard. The firmware d
 
 from __future__ import annotations
 
-import errno
 import logging
-import os
-import select
 import threading
 import time
 from collections.abc import Callable
@@ -69,9 +66,6 @@ from drivers.kobuki.errors import (
     KobukiError,
     KobukiTimeout,
     NotAKobuki,
-    PortNotFound,
-    PortOpenFailed,
-    PortPermissionDenied,
 )
 from drivers.kobuki.events import ConnectionEvent, EdgeDetector, notify
 from drivers.kobuki.feedback import (
@@ -91,6 +85,7 @@ from drivers.kobuki.kinematics import velocity_to_arc
 from drivers.kobuki.odometry import DiffDriveOdometry, Odometry
 from drivers.kobuki.packet_finder import FinderStats, Frame, PacketFinder
 from drivers.kobuki.protocol import BAUDRATE
+from drivers.kobuki.serial_link import SerialLink
 from drivers.kobuki.timing import GapHistogram
 
 log = logging.getLogger(__name__)
@@ -180,8 +175,7 @@ class KobukiDriver:
         self._records: dict[str, object] = {}
         self._battery: BatteryStatus | None = None
         self._edges = EdgeDetector()
-        self._serial: serial.SerialBase | None = None
-        self._fd: int | None = None
+        self._link: SerialLink | None = None
         self._finder = PacketFinder()
         self._target = (0.0, 0.0)  # (v m/s, w rad/s) as asked; the hazard stop applies on sending
         self._target_time = 0.0
@@ -362,21 +356,10 @@ class KobukiDriver:
     # ----------------------------------------------------------------- port
 
     def _open(self) -> None:
-        try:
-            port = serial.serial_for_url(
-                self.port, baudrate=self.baudrate, bytesize=8, parity="N", stopbits=1,
-                timeout=self.read_timeout_s, write_timeout=0.5, do_not_open=True,
-            )  # fmt: skip
-            port.open()
-        except (serial.SerialException, OSError, ValueError) as error:
-            raise self._open_error(error) from error
-        port.reset_input_buffer()
-        # Only a plain device goes around pyserial's read; URL handlers (loop://, spy:// which
-        # logs what it reads, socket://) keep theirs.
-        fd = port.fileno() if type(port) is serial.Serial else None
+        link = SerialLink.open(self.port, baudrate=self.baudrate,
+                               read_timeout_s=self.read_timeout_s)
         with self._lock:
-            self._serial = port
-            self._fd = fd
+            self._link = link
             self._finder = PacketFinder()
             # Identify again: the base behind the port may have been re-flashed or swapped.
             for slot in ("hardware_version", "firmware_version", "udid", "controller_info"):
@@ -387,22 +370,12 @@ class KobukiDriver:
         self._frame_gaps.restart()
         self.connection.opened(reason=f"{self.port} open")
 
-    def _open_error(self, error: Exception) -> KobukiError:
-        code = getattr(error, "errno", None)
-        if code is None and isinstance(error.__context__, OSError):
-            code = error.__context__.errno
-        if code == errno.ENOENT or (code is None and "No such file" in str(error)):
-            return PortNotFound(self.port)
-        if code in (errno.EACCES, errno.EPERM) or "Permission denied" in str(error):
-            return PortPermissionDenied(self.port)
-        return PortOpenFailed(self.port, str(error))
-
     def _close(self) -> None:
         with self._lock:
-            port, self._serial, self._fd = self._serial, None, None
-        if port is not None:
+            link, self._link = self._link, None
+        if link is not None:
             try:
-                port.close()
+                link.close()
             except (serial.SerialException, OSError):
                 log.debug("closing %s failed", self.port, exc_info=True)
 
@@ -410,15 +383,11 @@ class KobukiDriver:
         """Write one command frame; False if the port is closed or the write failed."""
         frame = command_frame(command)
         with self._write_lock:
-            port, fd = self._serial, self._fd
-            if port is None:
+            link = self._link
+            if link is None:
                 return False
             try:
-                # A plain device is written directly (its fd is non-blocking; a 10..19-byte
-                # frame always fits the output buffer of a live port).
-                written = 0 if fd is None else os.write(fd, frame)
-                if written < len(frame):
-                    port.write(frame[written:])
+                link.write(frame)
             except (serial.SerialException, OSError) as error:
                 log.warning("writing to %s failed: %s", self.port, error)
                 return False
@@ -462,8 +431,8 @@ class KobukiDriver:
     def _read_until_stopped(self) -> None:
         backoff = self.reconnect_backoff_s[0]
         while not self._stop.is_set():
-            port = self._serial
-            if port is None:
+            link = self._link
+            if link is None:
                 if self._stop.wait(backoff):
                     break
                 try:
@@ -476,7 +445,7 @@ class KobukiDriver:
                     backoff = min(2.0 * backoff, self.reconnect_backoff_s[1])
                 continue
             try:
-                data = self._read_chunk(port)
+                data = link.read_chunk(self.read_timeout_s)
             except (serial.SerialException, OSError, TypeError, AttributeError) as error:
                 self._port_lost(f"{self.port} went away: {error}")
                 backoff = self.reconnect_backoff_s[0]
@@ -492,27 +461,6 @@ class KobukiDriver:
                 self._send_velocity((0.0, 0.0))
                 self._close()
                 break
-
-    def _read_chunk(self, port: serial.SerialBase) -> bytes:
-        """Whatever has arrived, waiting up to ``read_timeout_s`` for the first byte.
-
-        A real serial port (or pty) is waited on with one select() and read with one read(),
-        about a third of pyserial's per-call cost at 50 frames/s; pyserial URL handlers without
-        a file descriptor go through pyserial.
-
-        Raises:
-            serial.SerialException, OSError: the port went away.
-        """
-        fd = self._fd
-        if fd is None:
-            return port.read(port.in_waiting or 1)
-        readable, _, _ = select.select([fd], [], [], self.read_timeout_s)
-        if not readable:
-            return b""
-        data = os.read(fd, 4096)
-        if not data:
-            raise serial.SerialException("the device reports data but returns none (unplugged?)")
-        return data
 
     def _port_lost(self, reason: str) -> None:
         log.warning("%s", reason)
@@ -589,7 +537,7 @@ class KobukiDriver:
             and silent > self.stale_after_s
             # Bytes waiting may be frames a starved reader has not read yet; but bytes that
             # never make a frame (noise) must not put the verdict off for ever.
-            and (silent > 2.0 * self.stale_after_s or not self._bytes_waiting())
+            and (silent > 2.0 * self.stale_after_s or not self._port_has_bytes())
         ):
             with self._lock:
                 self._target = (0.0, 0.0)
@@ -618,23 +566,14 @@ class KobukiDriver:
             )
         self._check_watchdog(now)
 
-    def _bytes_waiting(self) -> bool:
-        """Whether the port holds unread bytes (True when it cannot tell: read them first)."""
-        fd, port = self._fd, self._serial
-        if port is None:
-            return False
-        try:
-            if fd is None:
-                return port.in_waiting > 0
-            readable, _, _ = select.select([fd], [], [], 0.0)
-        except (serial.SerialException, OSError, ValueError):
-            return True  # the next read reports the loss
-        return bool(readable)
+    def _port_has_bytes(self) -> bool:
+        link = self._link
+        return link is not None and link.bytes_waiting()
 
     def _resend_zero_while_not_streaming(self) -> None:
         """Outside ``streaming`` no frame is trusted to prompt a send: write zero on a timer."""
         with self._lock:
-            if self.connection.state == "streaming" or self._serial is None:
+            if self.connection.state == "streaming" or self._link is None:
                 return
             if time.monotonic() - self._sent_at >= self.zero_resend_s:
                 self._send_velocity((0.0, 0.0))
@@ -667,7 +606,7 @@ class KobukiDriver:
 
     def _diagnose(self, timeout: float) -> str:
         state = self.connection.state
-        if self._serial is None:
+        if self._link is None:
             return f"{self.port} is not open (state {state}) after {timeout:.1f} s: " + (
                 self.connection.reason or "is the Kobuki plugged in?"
             )

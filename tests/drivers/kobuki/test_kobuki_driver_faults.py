@@ -30,6 +30,7 @@ from drivers.kobuki.events import (
 )
 from drivers.kobuki.fake_firmware import FakeKobuki
 from drivers.kobuki.feedback import BasicSensorData
+from drivers.kobuki.serial_link import open_error
 
 from .conftest import wait_for
 
@@ -327,8 +328,7 @@ def _skip():
 
 def test_permission_error_is_mapped_to_dialout_advice():
     # pyserial wraps the OSError of open(2) in SerialException with its errno (EACCES).
-    driver = KobukiDriver("/dev/ttyUSB7")
-    error = driver._open_error(serial.SerialException(errno.EACCES, "could not open port"))
+    error = open_error("/dev/ttyUSB7", serial.SerialException(errno.EACCES, "could not open port"))
     assert isinstance(error, PortPermissionDenied)
     assert "/dev/ttyUSB7" in str(error) and "sudo usermod -aG dialout $USER" in str(error)
 
